@@ -1,0 +1,1 @@
+"""The ``robosr`` command line (thin: every command imports its package lazily)."""

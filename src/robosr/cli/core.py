@@ -1,0 +1,106 @@
+"""Core commands: ``gsr import``, ``plan``, ``validate``, ``schema``."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+gsr_app = typer.Typer(help="GSR-bench configs: import (and generate, with the bench extra).", no_args_is_help=True)
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(gsr_app, name="gsr")
+    app.command("plan")(plan_cmd)
+    app.command("validate")(validate_cmd)
+    app.command("schema")(schema_cmd)
+
+
+@gsr_app.command("import")
+def gsr_import(
+    configs: Annotated[Path, typer.Argument(help="GSR-bench saved_configs.yaml")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="tasks JSONL to write")],
+) -> None:
+    """Read a whole saved_configs.yaml into robosr tasks (graph, instruction, cell, evaluator goal)."""
+    from robosr.tasks.gsr.configs import load_gsr_tasks
+    from robosr.tasks.task import save_tasks
+
+    tasks = load_gsr_tasks(configs)
+    n = save_tasks(tasks, out)
+    typer.echo(f"wrote {n} tasks to {out}")
+
+
+def plan_cmd(
+    configs: Annotated[Optional[Path], typer.Argument(help="saved_configs.yaml (default: the bundled sample)")] = None,  # noqa: UP045
+    number: Annotated[Optional[int], typer.Option("--number", "-n", help="only this config number")] = None,  # noqa: UP045
+    as_json: Annotated[bool, typer.Option("--json", help="one JSON line per config")] = False,
+    max_expansions: Annotated[int, typer.Option(help="A* expansion budget per task")] = 200_000,
+) -> None:
+    """Plan GSR-bench configs optimally and score the reached state (official and strict)."""
+    from robosr.planning.search import plan
+    from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+    from robosr.tasks.scoring import score_final
+    from robosr.world.goals import ground
+    from robosr.world.model import World
+
+    path = configs if configs is not None else sample_configs_path()
+    tasks = load_gsr_tasks(path)
+    if number is not None:
+        tasks = [t for t in tasks if t.number == number]
+        if not tasks:
+            raise typer.BadParameter(f"no config number {number} in {path}", param_hint="--number")
+    failed = 0
+    for task in tasks:
+        t0 = time.perf_counter()
+        world = World(task.graph)
+        result = plan(world, ground(task.goal, world), max_expansions=max_expansions)
+        seconds = time.perf_counter() - t0
+        state = world.initial
+        for a in result.actions:
+            state = world.apply(state, a).state
+        scores = score_final(task, world.to_graph(state))
+        failed += not result.solved
+        row = {
+            "number": task.number, "suite": task.suite, "level": task.level, "plan": list(result.texts),
+            "length": result.length, "official_progress": round(scores.official.progress, 6),
+            "strict_progress": round(scores.strict.progress, 6), "seconds": round(seconds, 6),
+        }
+        if not result.solved:
+            row["status"] = result.status.value
+        if as_json:
+            typer.echo(json.dumps(row))
+        else:
+            typer.echo(f"#{task.number} {task.cell} {task.instruction!r}: {result.status.value}, {result.length} "
+                       f"commands, official {scores.official.progress:.2f}, strict {scores.strict.progress:.2f}, "
+                       f"{seconds * 1000:.1f} ms")
+            for i, text in enumerate(result.texts, 1):
+                typer.echo(f"   {i:2d}. {text}")
+    if failed:
+        raise typer.Exit(1)
+
+
+def validate_cmd(
+    graph: Annotated[Path, typer.Argument(help="scene graph: robosr JSON or GSR wire JSON")],
+) -> None:
+    """Validate a scene graph; print every problem and exit non-zero on any."""
+    from robosr.schema.jsonio import load_any
+    from robosr.schema.validate import validate
+
+    report = validate(load_any(graph))
+    if report.ok:
+        typer.echo(f"{graph}: valid")
+        return
+    for p in report.problems:
+        typer.echo(str(p))
+    typer.echo(f"{graph}: {len(report.problems)} problem(s)", err=True)
+    raise typer.Exit(1)
+
+
+def schema_cmd() -> None:
+    """Print the JSON Schema of robosr scene-graph documents."""
+    from robosr.schema.jsonio import json_schema
+
+    typer.echo(json.dumps(json_schema(), indent=2))

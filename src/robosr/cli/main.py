@@ -1,0 +1,57 @@
+"""``robosr`` entry point: sub-command groups registered from their own modules."""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from robosr.cli import core
+
+app = typer.Typer(
+    name="robosr",
+    help="Robot task reasoning over structured scene graphs.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+core.register(app)
+
+for _module in ("bench", "data", "train"):
+    try:
+        _mod = __import__(f"robosr.cli.{_module}", fromlist=["register"])
+    except ModuleNotFoundError as _exc:  # a sub-package not present in this build
+        if _exc.name != f"robosr.cli.{_module}":
+            raise
+        continue
+    _mod.register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from robosr.errors import RobosrError
+
+    try:
+        app(args=argv, standalone_mode=False)
+    except RobosrError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        return 2
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except typer.Abort:
+        typer.echo("aborted", err=True)
+        return 130
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        return 130
+    except Exception as exc:  # click usage errors
+        import click
+
+        if isinstance(exc, click.exceptions.ClickException):
+            exc.show()
+            return exc.exit_code
+        raise
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,90 @@
+"""One exception root with precise subclasses.
+
+Every error robosr raises on bad input derives from :class:`RobosrError`, so a
+caller can catch everything robosr-specific with one clause, and messages name
+the offending object or field and what was expected.
+"""
+
+from __future__ import annotations
+
+
+class RobosrError(Exception):
+    """Root of every robosr error."""
+
+
+class SchemaError(RobosrError):
+    """A serialised document (JSON, YAML, JSONL) does not match its schema."""
+
+    def __init__(self, message: str, *, path: str | None = None) -> None:
+        self.path = path
+        super().__init__(f"{path}: {message}" if path else message)
+
+
+class UnknownKeyError(SchemaError):
+    """A document carries a key the schema does not define."""
+
+
+class VersionError(SchemaError):
+    """A document declares a format version this robosr cannot read."""
+
+
+class SceneGraphError(RobosrError):
+    """A scene graph is malformed."""
+
+
+class SceneGraphInvalid(SceneGraphError):
+    """Validation found problems; ``problems`` lists every one of them."""
+
+    def __init__(self, problems: list[object]) -> None:
+        self.problems = problems
+        lines = "\n".join(f"  - {p}" for p in problems)
+        super().__init__(f"scene graph has {len(problems)} problem(s):\n{lines}")
+
+
+class WireFormatError(SceneGraphError):
+    """A GSR-bench node or edge string cannot be parsed."""
+
+
+class DiffConflictError(SceneGraphError):
+    """A scene diff does not apply to the graph it was applied to."""
+
+
+class CommandParseError(RobosrError):
+    """A text command is not in the GSR-bench command language."""
+
+    def __init__(self, text: str, reason: str) -> None:
+        self.text = text
+        self.reason = reason
+        super().__init__(f"cannot parse command {text!r}: {reason}")
+
+
+class GoalError(RobosrError):
+    """A goal refers to objects or relations that do not exist, or is malformed."""
+
+
+class GsrFormatError(SchemaError):
+    """A GSR-bench ``saved_configs.yaml`` file is malformed."""
+
+
+class InstructionError(RobosrError):
+    """An instruction cannot be interpreted into a goal."""
+
+
+class PlanningError(RobosrError):
+    """The planner was asked something it cannot answer (not: no plan exists)."""
+
+
+class RegistryError(RobosrError):
+    """A registry lookup or registration failed (unknown or duplicate name)."""
+
+
+class ConfigError(RobosrError):
+    """A configuration value is missing or out of range."""
+
+
+class DataError(RobosrError):
+    """A dataset sample or shard is malformed or fails verification."""
+
+
+class BackendError(RobosrError):
+    """An external backend (LLM endpoint, planner engine, simulator) failed."""

@@ -1,0 +1,88 @@
+"""The one prompt-rendering module: LLM agents, the trained-model agent and the data engine
+all render prompts here, so training data and evaluation never drift apart.
+
+Two families:
+
+* ``reference_*`` — GSR-bench's reference protocol (FORMAT.md §4): three
+  messages, no history, the scene graph as indented JSON.
+* ``robosr_*`` — robosr's compact chat format used for training data and the
+  ``model`` agent: compact scene text (:func:`robosr.schema.render_compact`),
+  the instruction, the commands executed so far, and one action (optionally
+  preceded by a short reasoning line) as the answer.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+
+from robosr.schema.graph import SceneGraph
+from robosr.schema.text import render_compact
+from robosr.schema.wire import to_wire
+
+Message = dict[str, str]
+END = "END"
+
+REFERENCE_SYSTEM = (
+    "You are a robot manipulation planner. Each turn, output exactly one command on a line of the form "
+    "'Action: <command>', where <command> is 'move X in Y', 'move X into Y', 'move X on Y', 'move X to table', "
+    "'put X in Y', 'open Z' or 'close Z'. Use the exact object names from the scene graph without state "
+    "suffixes (drawers in full, e.g. short_cabinet/drawer_low). When the task is complete, output 'Action: END'."
+)
+
+
+def reference_observation(graph: SceneGraph, previous_action: str | None = None) -> str:
+    nodes, edges = to_wire(graph)
+    body = "Current scene graph: " + json.dumps({"nodes": nodes, "edges": edges}, indent=2, ensure_ascii=False)
+    if previous_action is None:
+        return body
+    return f"The previous action '{previous_action}' was executed successfully.\n\n{body}"
+
+
+def reference_messages(graph: SceneGraph, instruction: str, previous_action: str | None = None) -> list[Message]:
+    """The three messages of GSR-bench's reference agent (no history)."""
+    return [
+        {"role": "system", "content": REFERENCE_SYSTEM},
+        {"role": "user", "content": reference_observation(graph, previous_action)},
+        {"role": "user", "content": f" and user query is {instruction}"},
+    ]
+
+
+ROBOSR_SYSTEM = (
+    "You are RoBoSR, a robot task planner that reasons over scene graphs. Commands: 'move X in Y', "
+    "'move X on Y', 'move X to table', 'open Z', 'close Z', with exact object names. Answer with one line "
+    "'Action: <command>' (optionally preceded by one 'Reasoning:' line), or 'Action: END' when the task is done."
+)
+
+
+def robosr_planning_user(
+    graph: SceneGraph,
+    instruction: str,
+    history: Sequence[str] = (),
+    feedback: str | None = None,
+) -> str:
+    lines = [f"Scene:\n{render_compact(graph)}", f"Task: {instruction}"]
+    if history:
+        lines.append("Done: " + "; ".join(history))
+    if feedback:
+        lines.append(f"Last command refused: {feedback}")
+    lines.append("Next action?")
+    return "\n".join(lines)
+
+
+def robosr_planning_messages(
+    graph: SceneGraph,
+    instruction: str,
+    history: Sequence[str] = (),
+    feedback: str | None = None,
+) -> list[Message]:
+    """Prompt for the next single action (the paper's ``(SG_t, G) -> A_t``)."""
+    return [
+        {"role": "system", "content": ROBOSR_SYSTEM},
+        {"role": "user", "content": robosr_planning_user(graph, instruction, history, feedback)},
+    ]
+
+
+def robosr_action_answer(action: str, reasoning: str | None = None) -> str:
+    """The assistant answer format shared by training targets and the agents' parsers."""
+    return f"Reasoning: {reasoning}\nAction: {action}" if reasoning else f"Action: {action}"
