@@ -33,6 +33,21 @@ def gsr_import(
     typer.echo(f"wrote {n} tasks to {out}")
 
 
+@gsr_app.command("generate")
+def gsr_generate(
+    out: Annotated[Path, typer.Option("--out", "-o", help="saved_configs.yaml to write")],
+    per_cell: Annotated[int, typer.Option("--per-cell", "-n", help="tasks per suite x level cell")] = 15,
+    seed: Annotated[int, typer.Option("--seed", "-s", help="generator seed")] = 0,
+) -> None:
+    """Generate procedural GSR-bench tasks (valid, planner-solvable) in the saved_configs.yaml schema."""
+    from robosr.tasks.generate import generate_tasks
+    from robosr.tasks.gsr.writer import write_gsr_yaml
+
+    tasks = generate_tasks(per_cell, seed)
+    n = write_gsr_yaml(tasks, out)
+    typer.echo(f"wrote {n} configs ({per_cell} per cell, seed {seed}) to {out}")
+
+
 def plan_cmd(
     configs: Annotated[Optional[Path], typer.Argument(help="saved_configs.yaml (default: the bundled sample)")] = None,  # noqa: UP045
     number: Annotated[Optional[int], typer.Option("--number", "-n", help="only this config number")] = None,  # noqa: UP045
@@ -49,9 +64,13 @@ def plan_cmd(
     path = configs if configs is not None else sample_configs_path()
     tasks = load_gsr_tasks(path)
     if number is not None:
-        tasks = [t for t in tasks if t.number == number]
-        if not tasks:
-            raise typer.BadParameter(f"no config number {number} in {path}", param_hint="--number")
+        chosen = [t for t in tasks if t.number == number]
+        if not chosen:
+            from robosr.errors import ConfigError
+
+            known = ", ".join(str(t.number) for t in tasks[:20]) + (" ..." if len(tasks) > 20 else "")
+            raise ConfigError(f"--number {number}: no config with that number in {path} (it has {known})")
+        tasks = chosen
     failed = 0
     for task in tasks:
         t0 = time.perf_counter()

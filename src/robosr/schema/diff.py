@@ -77,7 +77,7 @@ class SceneDiff:
         d = _check_keys(doc, "$", keys)
         if d["format"] != DIFF_FORMAT:
             raise SchemaError(f"expected format {DIFF_FORMAT!r}, got {d['format']!r}", path="$.format")
-        if d["version"] != DIFF_VERSION:
+        if type(d["version"]) is not int or d["version"] != DIFF_VERSION:  # True == 1 and 1.0 == 1 are not versions
             raise VersionError(f"unsupported version {d['version']!r}", path="$.version")
 
         def edges(key: str) -> tuple[Edge, ...]:
@@ -88,14 +88,22 @@ class SceneDiff:
                 out.append(Edge(*e))
             return tuple(out)
 
+        for key in ("added_nodes", "removed_nodes", "added_edges", "removed_edges", "state_changes"):
+            if not isinstance(d[key], list):
+                raise SchemaError(f"expected a list, got {type(d[key]).__name__}", path=f"$.{key}")
         changes = []
         for i, c in enumerate(d["state_changes"]):
-            if not isinstance(c, list) or len(c) != 3 or not isinstance(c[0], str):
-                raise SchemaError(f"expected [node, before, after], got {c!r}", path=f"$.state_changes[{i}]")
+            if (not isinstance(c, list) or len(c) != 3 or not isinstance(c[0], str)
+                    or not all(s is None or isinstance(s, str) for s in c[1:])):
+                raise SchemaError(f"expected [node, before, after] (states: string or null), got {c!r}",
+                                  path=f"$.state_changes[{i}]")
             changes.append(StateChange(c[0], c[1], c[2]))
+        for i, x in enumerate(d["removed_nodes"]):
+            if not isinstance(x, str):
+                raise SchemaError(f"expected a node id string, got {x!r}", path=f"$.removed_nodes[{i}]")
         return cls(
             added_nodes=tuple(node_from_json(n, f"$.added_nodes[{i}]") for i, n in enumerate(d["added_nodes"])),
-            removed_nodes=tuple(str(x) for x in d["removed_nodes"]),
+            removed_nodes=tuple(d["removed_nodes"]),
             added_edges=edges("added_edges"),
             removed_edges=edges("removed_edges"),
             state_changes=tuple(changes),

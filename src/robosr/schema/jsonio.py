@@ -162,7 +162,7 @@ def from_json_dict(doc: Any, categories: CategoryVocabulary = DEFAULT_CATEGORIES
     d = _check_keys(doc, "$", {"format", "version", "nodes", "edges"})
     if d["format"] != FORMAT:
         raise SchemaError(f"expected format {FORMAT!r}, got {d['format']!r}", path="$.format")
-    if d["version"] != VERSION:
+    if type(d["version"]) is not int or d["version"] != VERSION:  # True == 1 and 1.0 == 1 are not versions
         raise VersionError(f"unsupported version {d['version']!r}; this robosr reads version {VERSION}", path="$.version")
     if not isinstance(d["nodes"], list):
         raise SchemaError("expected a list", path="$.nodes")

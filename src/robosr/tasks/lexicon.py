@@ -63,9 +63,11 @@ def node_aliases(graph: SceneGraph) -> dict[str, str]:
                         add(form, n.id)
         if n.category in ("box", "lid_box") and n.colours:
             c = n.colours[0]
-            add(f"{c} box", n.id)
-            add(f"{c} bin", n.id)
-            add(f"{c} container", n.id)
+            # "blue box" means blue_box when there is one, not an ambiguous phrase
+            if n.category == "box" or graph.get(f"{c}_box") is None:
+                add(f"{c} box", n.id)
+                add(f"{c} bin", n.id)
+                add(f"{c} container", n.id)
             if n.category == "lid_box":
                 add(f"{c} lid box", n.id)
                 add(f"{c} box with lid", n.id)

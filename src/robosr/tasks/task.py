@@ -75,7 +75,7 @@ def task_from_json(doc: Any, path: str = "$") -> Task:
     d = _check_keys(doc, path, {"format", "version", "id", "instruction", "graph", "goal"}, _KEYS)
     if d["format"] != TASK_FORMAT:
         raise SchemaError(f"expected format {TASK_FORMAT!r}, got {d['format']!r}", path=f"{path}.format")
-    if d["version"] != TASK_VERSION:
+    if type(d["version"]) is not int or d["version"] != TASK_VERSION:  # True == 1 and 1.0 == 1 are not versions
         raise VersionError(f"unsupported task version {d['version']!r}", path=f"{path}.version")
     for key in ("id", "instruction"):
         if not isinstance(d[key], str):

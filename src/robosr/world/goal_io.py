@@ -136,7 +136,7 @@ def goal_from_json(doc: Any, path: str = "$") -> Goal:
     d = _check_keys(doc, path, {"format", "version", "conditions"}, {"description"})
     if d["format"] != GOAL_FORMAT:
         raise SchemaError(f"expected format {GOAL_FORMAT!r}, got {d['format']!r}", path=f"{path}.format")
-    if d["version"] != GOAL_VERSION:
+    if type(d["version"]) is not int or d["version"] != GOAL_VERSION:  # True == 1 and 1.0 == 1 are not versions
         raise VersionError(f"unsupported goal version {d['version']!r}", path=f"{path}.version")
     body = {k: v for k, v in d.items() if k not in ("format", "version")}
     return _goal_body_from_json(body, path)

@@ -116,7 +116,8 @@ class NotLocated:
     target: Target
 
     def describe(self) -> str:
-        return f"no {_subject_text(self.subject)} {self.relation} {_target_text(self.target)}"
+        subject = _subject_text(self.subject).removeprefix("every ")  # "no object except x", not "no every ..."
+        return f"no {subject} {self.relation} {_target_text(self.target)}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,7 +207,11 @@ def _objects(world: World, graph: SceneGraph, subject: Subject) -> tuple[int, ..
         if i is None:
             raise GoalError(f"goal object {subject!r} is not in the scene")
         return (i,)
-    return tuple(world.index[n] for n in subject.resolve(graph))
+    picked = subject.resolve(graph)
+    missing = [n for n in picked if n not in world.index]
+    if missing:  # selected on the initial scene, gone from this one
+        raise GoalError(f"goal objects {missing} (selected on the initial scene) are not in the scene")
+    return tuple(world.index[n] for n in picked)
 
 
 def _targets(t: Target) -> tuple[str, ...]:
@@ -235,7 +240,7 @@ class _Assign:
     groups: tuple[tuple[int, ...], ...]
     targets: tuple[int, ...]
     codes: tuple[frozenset[int], ...]
-    options: tuple[tuple[int, ...], ...]  # each: target position per group
+    options: tuple[tuple[int, ...], ...]  # each: target position per group (-1: none left, never placed)
 
 
 @dataclass(frozen=True, slots=True)
@@ -294,7 +299,8 @@ class GroundGoal:
                 if best < total and option is not None:
                     unmet = tuple(
                         f"{names[o]} {'' if len(p.groups[gi]) == 1 else 'with its group '}to {names[p.targets[ti]]}"
-                        for gi, ti in enumerate(option) for o in p.groups[gi] if loc[o] not in p.codes[ti]
+                        if ti >= 0 else f"{names[o]}: no distinct target left for its group"
+                        for gi, ti in enumerate(option) for o in p.groups[gi] if ti < 0 or loc[o] not in p.codes[ti]
                     )
                 results.append(ConditionResult(p.label, best == total, best, total, unmet))
             else:
@@ -353,6 +359,8 @@ class GroundGoal:
                     m: set[int] = set()
                     t: set[int] = set()
                     for gi, ti in enumerate(option):
+                        if ti < 0:  # can never be placed: no command helps, so nothing to count
+                            continue
                         missing = [o for o in p.groups[gi] if loc[o] not in p.codes[ti]]
                         for o in missing:
                             _must_move(w, state, o, m, t)
@@ -367,12 +375,23 @@ class GroundGoal:
                     t2: set[int] = set()
                     sub: list[list[tuple[frozenset[int], frozenset[int]]]] = []
                     alt._needs(state, m2, t2, sub)
-                    for c in sub:  # nested choices: keep the cheapest option (still a lower bound)
-                        if c:
-                            cm, ct = min(c, key=lambda x: len(x[0]) + len(x[1]))
-                            m2 |= cm
-                            t2 |= ct
-                    opts.append((frozenset(m2), frozenset(t2)))
+                    sub = [c for c in sub if c]
+                    combos = 1
+                    for c in sub:
+                        combos *= len(c)
+                    if not sub or combos > 720:
+                        # too many nested combinations: leaving them out keeps a lower bound
+                        opts.append((frozenset(m2), frozenset(t2)))
+                        continue
+                    # nested choices: each combination is an option of its own.  (Picking the
+                    # cheapest nested option on its own is not admissible: a costlier one can
+                    # overlap more with the alternative's other needs.)
+                    for combo in itertools.product(*sub):
+                        m3, t3 = set(m2), set(t2)
+                        for cm, ct in combo:
+                            m3 |= cm
+                            t3 |= ct
+                        opts.append((frozenset(m3), frozenset(t3)))
                 choices.append(opts)
 
 
@@ -421,7 +440,7 @@ def _target_ready(w: World, state: State, t: int, mm: set[int], tg: set[int]) ->
 def _assign_best(p: _Assign, loc: tuple[int, ...]) -> tuple[int, tuple[int, ...] | None]:
     best, best_opt = -1, None
     for option in p.options:
-        placed = sum(1 for gi, ti in enumerate(option) for o in p.groups[gi] if loc[o] in p.codes[ti])
+        placed = sum(1 for gi, ti in enumerate(option) if ti >= 0 for o in p.groups[gi] if loc[o] in p.codes[ti])
         if placed > best:
             best, best_opt = placed, option
     return max(best, 0), best_opt
@@ -453,9 +472,10 @@ def ground(goal: Goal, world: World, initial: SceneGraph | None = None) -> Groun
             tidx = tuple(world.index[t] for t in c.targets)
             k = len(c.targets)
             if c.distinct:
-                if len(groups) > k:
-                    raise GoalError(f"{len(groups)} groups cannot go to {k} distinct targets")
-                options = tuple(itertools.permutations(range(k), len(groups)))
+                # more groups than targets (4 colours, 3 drawers) is unsatisfiable, but still scores:
+                # the groups left without a target (-1) count as not placed
+                spare = [-1] * max(0, len(groups) - k)
+                options = tuple(dict.fromkeys(itertools.permutations([*range(k), *spare], len(groups))))
             else:
                 options = tuple(itertools.product(range(k), repeat=len(groups)))
             if len(options) > 40320:

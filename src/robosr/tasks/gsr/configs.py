@@ -156,7 +156,11 @@ def parse_configs_text(text: str, source: str = "<string>") -> list[GsrConfig]:
 
 def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
     """The robosr task for one config: graph, instruction, cell, official judge and evaluator goal."""
-    suite, level = cell_of(cfg.number)
+    try:
+        suite, level = cell_of(cfg.number)
+    except GsrFormatError as exc:
+        raise GsrFormatError(f"config number {cfg.number} is outside 1..180, so it has no suite/level",
+                             path=f"{path}.number") from exc
     try:
         graph = from_wire(cfg.nodes, cfg.edges, geometry=_geometry(cfg.raw, path))
     except WireFormatError as exc:

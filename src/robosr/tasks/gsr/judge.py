@@ -100,7 +100,11 @@ def read_instruction(text: str, graph: SceneGraph) -> JudgeSpec:
                 if node.category not in CONTAINER_CATEGORIES and node.affordances.movable and nid not in items:
                     items.append(nid)
             if not items:
-                raise InstructionError(f"instruction {text!r} names no items to spread over the drawers")
+                # "put each mug into drawer_low" names one destination: a move-all task after all
+                try:
+                    return _read_move_all(text, s, graph)
+                except InstructionError:
+                    raise InstructionError(f"instruction {text!r} names no items to spread over the drawers") from None
             return JudgeSpec(JudgeKind.DISTINCT_DRAWER, tuple(items), None, "in", drawers, "named items")
     if words & {"corresponding", "matching", "respective"} or (has_colour_word and words & {"boxes", "box"}):
         objs = tuple(n for n in _gsr_cubes_mugs(graph) if graph.get(f"{_colour_of(n)}_box") is not None)
@@ -129,7 +133,10 @@ def _read_move_all(text: str, s: str, graph: SceneGraph) -> JudgeSpec:
     if target == "table":
         prep = "on"
     phrase = s[:cut]
-    sel = _selection(phrase, graph, aliases, target)
+    try:
+        sel = _selection(phrase, graph, aliases, target)
+    except InstructionError as exc:
+        raise InstructionError(f"instruction {text!r}: {exc}") from None
     objs = sel.resolve(graph)
     return JudgeSpec(JudgeKind.MOVE_ALL, objs, target, prep or "in", (), sel.describe())
 
@@ -139,7 +146,10 @@ def _selection(phrase: str, graph: SceneGraph, aliases: dict[str, str], target: 
     if any(t in _ITEM_WORDS for t in tokens):
         m = re.search(r"\b(?:on|from)\s+(?:the\s+)?table\b", phrase)
         located = ("on", "table") if m else None
-        return Selector(located=located, exclude=(target,), exclude_categories=CONTAINER_CATEGORIES)
+        # "all yellow objects": a colour given as a word of its own (not inside a name like red_box)
+        item_colours = {COLOUR_WORDS[w] for w in phrase.split() if w in COLOUR_WORDS}
+        colour = item_colours.pop() if len(item_colours) == 1 else None
+        return Selector(colour=colour, located=located, exclude=(target,), exclude_categories=CONTAINER_CATEGORIES)
     colours = [COLOUR_WORDS[t] for t in tokens if t in COLOUR_WORDS]
     kinds = [KIND_WORDS[t] for t in tokens if t in KIND_WORDS and KIND_WORDS[t] in ("cube", "mug")]
     if kinds:
@@ -156,7 +166,7 @@ def _selection(phrase: str, graph: SceneGraph, aliases: dict[str, str], target: 
         return Selector(names=tuple(dict.fromkeys(named)))
     if colours:
         return Selector(colour=colours[0], exclude_categories=CONTAINER_CATEGORIES)
-    raise InstructionError(f"cannot tell which objects {phrase!r} selects")
+    raise InstructionError(f"cannot tell which objects {phrase.strip()!r} selects")
 
 
 # -- official scoring ------------------------------------------------------------------
