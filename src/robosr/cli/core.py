@@ -16,6 +16,7 @@ def register(app: typer.Typer) -> None:
     app.add_typer(gsr_app, name="gsr")
     app.command("plan")(plan_cmd)
     app.command("validate")(validate_cmd)
+    app.command("pddl")(pddl_cmd)
     app.command("schema")(schema_cmd)
 
 
@@ -46,6 +47,10 @@ def gsr_generate(
     tasks = generate_tasks(per_cell, seed)
     n = write_gsr_yaml(tasks, out)
     typer.echo(f"wrote {n} configs ({per_cell} per cell, seed {seed}) to {out}")
+    beyond = [t.number for t in tasks if t.number is not None and t.number > 180]
+    if beyond:
+        typer.echo(f"note: {len(beyond)} configs are numbered {min(beyond)}..{max(beyond)}, beyond GSR-bench's 1..180 "
+                   "(a cell's range holds 15 or 30); they carry 'suite'/'level' keys", err=True)
 
 
 def plan_cmd(
@@ -53,13 +58,19 @@ def plan_cmd(
     number: Annotated[Optional[int], typer.Option("--number", "-n", help="only this config number")] = None,  # noqa: UP045
     as_json: Annotated[bool, typer.Option("--json", help="one JSON line per config")] = False,
     max_expansions: Annotated[int, typer.Option(help="A* expansion budget per task")] = 200_000,
+    engine: Annotated[str, typer.Option(help="astar (robosr) or fd (unified-planning + Fast Downward)")] = "astar",
 ) -> None:
     """Plan GSR-bench configs optimally and score the reached state (official and strict)."""
+    if engine not in ("astar", "fd"):
+        from robosr.errors import ConfigError
+
+        raise ConfigError(f"--engine must be 'astar' or 'fd', got {engine!r}")
     from robosr.planning.search import plan
     from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
     from robosr.tasks.scoring import score_final
     from robosr.world.goals import ground
-    from robosr.world.model import World
+    from robosr.errors import PlanningError
+    from robosr.world.model import Action, World
 
     path = configs if configs is not None else sample_configs_path()
     tasks = load_gsr_tasks(path)
@@ -75,30 +86,66 @@ def plan_cmd(
     for task in tasks:
         t0 = time.perf_counter()
         world = World(task.graph)
-        result = plan(world, ground(task.goal, world), max_expansions=max_expansions)
-        seconds = time.perf_counter() - t0
         state = world.initial
-        for a in result.actions:
-            state = world.apply(state, a).state
+        if engine == "fd":
+            from robosr.planning.classical import solve_classical
+
+            fd = solve_classical(world, ground(task.goal, world))
+            seconds = time.perf_counter() - t0
+            texts, solved, status = tuple(str(c) for c in fd.commands), fd.solved, fd.status.value
+            for c in fd.commands:
+                act = world.resolve(c)
+                if not isinstance(act, Action):
+                    raise PlanningError(f"Fast Downward plan names unknown objects: {c}")
+                out = world.apply(state, act)
+                if not out.ok:
+                    raise PlanningError(f"Fast Downward plan step {c} is invalid in robosr: {out.message}")
+                state = out.state
+        else:
+            result = plan(world, ground(task.goal, world), max_expansions=max_expansions)
+            seconds = time.perf_counter() - t0
+            texts, solved, status = result.texts, result.solved, result.status.value
+            for a in result.actions:
+                state = world.apply(state, a).state
         scores = score_final(task, world.to_graph(state))
-        failed += not result.solved
+        failed += not solved
         row = {
-            "number": task.number, "suite": task.suite, "level": task.level, "plan": list(result.texts),
-            "length": result.length, "official_progress": round(scores.official.progress, 6),
+            "number": task.number, "suite": task.suite, "level": task.level, "plan": list(texts),
+            "length": len(texts), "official_progress": round(scores.official.progress, 6),
             "strict_progress": round(scores.strict.progress, 6), "seconds": round(seconds, 6),
         }
-        if not result.solved:
-            row["status"] = result.status.value
+        if not solved:
+            row["status"] = status
         if as_json:
             typer.echo(json.dumps(row))
         else:
-            typer.echo(f"#{task.number} {task.cell} {task.instruction!r}: {result.status.value}, {result.length} "
+            typer.echo(f"#{task.number} {task.cell} {task.instruction!r}: {status}, {len(texts)} "
                        f"commands, official {scores.official.progress:.2f}, strict {scores.strict.progress:.2f}, "
                        f"{seconds * 1000:.1f} ms")
-            for i, text in enumerate(result.texts, 1):
+            for i, text in enumerate(texts, 1):
                 typer.echo(f"   {i:2d}. {text}")
     if failed:
         raise typer.Exit(1)
+
+
+def pddl_cmd(
+    configs: Annotated[Optional[Path], typer.Argument(help="saved_configs.yaml (default: the bundled sample)")] = None,  # noqa: UP045
+    out: Annotated[Path, typer.Option("--out", "-o", help="folder for domain.pddl and one <task>.pddl per task")] = Path("pddl"),
+    number: Annotated[Optional[int], typer.Option("--number", "-n", help="only this config number")] = None,  # noqa: UP045
+) -> None:
+    """Export GSR-bench tasks as PDDL domain + problem files (for any classical planner)."""
+    from robosr.planning.pddl import export_pddl
+    from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+    from robosr.world.goals import ground
+    from robosr.world.model import World
+
+    tasks = load_gsr_tasks(configs if configs is not None else sample_configs_path())
+    if number is not None:
+        tasks = [t for t in tasks if t.number == number]
+    for task in tasks:
+        world = World(task.graph)
+        domain, problem = export_pddl(world, ground(task.goal, world), name=task.id).write(out, task.id)
+        typer.echo(f"{task.id}: {domain} {problem}")
 
 
 def validate_cmd(

@@ -280,10 +280,9 @@ class World:
 
     def on_top(self, state: State, i: int) -> int:
         """Index of some object ``(on)`` i, or -1."""
-        try:
-            return state.loc.index(i * 4 + ON)
-        except ValueError:
-            return -1
+        code = i * 4 + ON
+        loc = state.loc
+        return loc.index(code) if code in loc else -1
 
     def drawer_blocker(self, state: State, i: int) -> int:
         """An open drawer above drawer ``i`` (drawer rule), or -1."""
@@ -369,7 +368,7 @@ class World:
                 if b >= 0:
                     return Outcome(False, state, Reason.TARGET_DRAWER_BLOCKED, (("y", names[y]), ("b", names[b])))
             code = y * 4 + rel
-            if self.is_cube[x] and rel == IN:
+            if self.is_cube[x] and rel == IN and loc.count(code) >= MAX_CUBES:
                 is_cube = self.is_cube
                 if sum(1 for j, c in enumerate(loc) if c == code and is_cube[j]) >= MAX_CUBES:
                     return Outcome(False, state, Reason.TARGET_FULL, (("y", names[y]),))
