@@ -65,11 +65,11 @@ def plan_cmd(
         from robosr.errors import ConfigError
 
         raise ConfigError(f"--engine must be 'astar' or 'fd', got {engine!r}")
+    from robosr.errors import PlanningError
     from robosr.planning.search import plan
     from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
     from robosr.tasks.scoring import score_final
     from robosr.world.goals import ground
-    from robosr.errors import PlanningError
     from robosr.world.model import Action, World
 
     path = configs if configs is not None else sample_configs_path()
