@@ -150,3 +150,18 @@ def test_duplicate_numbers_and_missing_file(tmp_path: Path) -> None:
     (tmp_path / "latin1.yaml").write_bytes("configs: [] # \xe9".encode("latin-1"))
     with pytest.raises(GsrFormatError, match="not UTF-8"):
         load_gsr_tasks(tmp_path / "latin1.yaml")
+
+
+def test_configs_beyond_180_carry_their_cell() -> None:
+    from robosr.errors import GsrFormatError
+    from robosr.tasks.gsr.configs import config_to_task, parse_config
+
+    base = {"number": 200, "scene_graph": {"nodes": ["table", "red_box", "red_cube1"],
+                                           "edges": ["red_box(on)table", "red_cube1(on)table"]},
+            "task_query": "move all red_cubes into red_box"}
+    with pytest.raises(GsrFormatError, match="outside 1..180"):
+        config_to_task(parse_config(base))
+    task = config_to_task(parse_config({**base, "suite": "SOD", "level": "general"}))
+    assert task.cell == "SOD/general"
+    with pytest.raises(GsrFormatError):
+        config_to_task(parse_config({**base, "suite": "XXX", "level": "general"}))

@@ -115,3 +115,13 @@ def test_judge_spec_json() -> None:
         JudgeSpec.from_json({**spec.to_json(), "kind": "vibes"})
     with pytest.raises(SchemaError, match=r"unknown key\(s\) \['extra'\]"):
         JudgeSpec.from_json({**spec.to_json(), "extra": 1})
+
+
+def test_colours_pair_with_the_kind_that_follows_them() -> None:
+    from robosr.schema import from_wire
+    from robosr.tasks.gsr.judge import read_instruction
+
+    nodes = ["table", "red_box", "red_cube1", "blue_cube1", "red_mug1", "blue_mug1"]
+    g = from_wire(nodes, [f"{n}(on)table" for n in nodes[1:]])
+    spec = read_instruction("move the red cubes and blue mugs into red_box", g)
+    assert set(spec.objects) == {"red_cube1", "blue_mug1"}

@@ -248,3 +248,17 @@ def test_goal_json_is_strict(mutate, error: type[Exception], fragment: str) -> N
     with pytest.raises(error) as info:
         goal_from_json(doc)
     assert fragment in str(info.value)
+
+
+def test_forbidden_conditions_gate_success_but_earn_no_progress() -> None:
+    from robosr.schema import from_wire
+    from robosr.world.goals import Goal, Located, NotLocated, Selector, evaluate
+
+    g = from_wire(["table", "red_box", "red_cube1", "milk"],
+                  ["red_box(on)table", "red_cube1(on)table", "milk(on)table"])
+    goal = Goal((Located("red_cube1", "in", "red_box"), NotLocated(Selector(exclude=("red_cube1",)), "in", "red_box")))
+    ev = evaluate(goal, g)
+    assert ev.progress == 0.0 and not ev.satisfied  # the untouched scene earns nothing for "nothing else"
+    assert ev.conditions[1].constraint and ev.conditions[1].satisfied
+    only_forbidden = Goal((NotLocated("milk", "in", "red_box"),))
+    assert evaluate(only_forbidden, g).progress == 1.0

@@ -23,7 +23,9 @@ from robosr.tasks.gsr.judge import evaluator_goal, read_instruction
 from robosr.tasks.task import Task
 
 CONFIG_KEYS = {"id", "number", "name", "created", "boxes", "boxes_with_lid", "mugs", "cubes", "libero_assets",
-               "scene_graph", "task_query"}
+               "scene_graph", "task_query", "suite", "level"}
+"""GSR-bench's keys, plus optional ``suite``/``level`` that robosr writes for generated configs numbered
+beyond 180 (GSR-bench ignores unknown keys; the number alone decides the cell within 1..180)."""
 REQUIRED_KEYS = {"number", "scene_graph", "task_query"}
 OBJECT_ARRAYS = ("boxes", "boxes_with_lid", "mugs", "cubes", "libero_assets")
 
@@ -156,11 +158,14 @@ def parse_configs_text(text: str, source: str = "<string>") -> list[GsrConfig]:
 
 def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
     """The robosr task for one config: graph, instruction, cell, official judge and evaluator goal."""
-    try:
+    suite, level = cfg.raw.get("suite"), cfg.raw.get("level")
+    if not (1 <= cfg.number <= 180 and suite is None and level is None):
+        if suite is None or level is None:
+            raise GsrFormatError(f"config number {cfg.number} is outside 1..180, so it has no suite/level "
+                                 "(add 'suite' and 'level' keys)", path=f"{path}.number")
+        number_range(str(suite), str(level))  # validates the pair
+    else:
         suite, level = cell_of(cfg.number)
-    except GsrFormatError as exc:
-        raise GsrFormatError(f"config number {cfg.number} is outside 1..180, so it has no suite/level",
-                             path=f"{path}.number") from exc
     try:
         graph = from_wire(cfg.nodes, cfg.edges, geometry=_geometry(cfg.raw, path))
     except WireFormatError as exc:
@@ -175,8 +180,8 @@ def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
         instruction=cfg.task_query,
         graph=graph,
         goal=goal,
-        suite=suite,
-        level=level,
+        suite=str(suite),
+        level=str(level),
         number=cfg.number,
         source="gsr",
         judge=spec,

@@ -157,8 +157,21 @@ def _selection(phrase: str, graph: SceneGraph, aliases: dict[str, str], target: 
         if colours:
             if len(kinds) == 1 and len(set(colours)) == 1:
                 return Selector(family=f"{colours[0]}_{kinds[0]}")
-            fams = {f"{c}_{k}" for c in colours for k in kinds}
-            names = tuple(n.id for n in graph.nodes if n.attr("family") in fams)
+            # pair each kind with the colours written before it: "red cubes and blue mugs"
+            fams: set[str] = set()
+            cats: set[str] = set()
+            pending: list[str] = []
+            for t in tokens:
+                if t in COLOUR_WORDS:
+                    pending.append(COLOUR_WORDS[t])
+                elif t in KIND_WORDS and KIND_WORDS[t] in ("cube", "mug"):
+                    if pending:
+                        fams.update(f"{c}_{KIND_WORDS[t]}" for c in pending)
+                    else:
+                        cats.add(KIND_WORDS[t])
+                    pending = []
+            names = tuple(n.id for n in graph.nodes
+                          if n.attr("family") in fams or (n.category in cats and n.affordances.movable))
             return Selector(names=names)
         return Selector(categories=tuple(kinds))
     named = [nid for _, _, nid in find_mentions(phrase, aliases) if nid != target]
