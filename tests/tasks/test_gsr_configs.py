@@ -159,7 +159,7 @@ def test_configs_beyond_180_carry_their_cell() -> None:
     base = {"number": 200, "scene_graph": {"nodes": ["table", "red_box", "red_cube1"],
                                            "edges": ["red_box(on)table", "red_cube1(on)table"]},
             "task_query": "move all red_cubes into red_box"}
-    with pytest.raises(GsrFormatError, match="outside 1..180"):
+    with pytest.raises(GsrFormatError, match=r"outside 1\.\.180"):
         config_to_task(parse_config(base))
     task = config_to_task(parse_config({**base, "suite": "SOD", "level": "general"}))
     assert task.cell == "SOD/general"

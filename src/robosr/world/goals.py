@@ -167,11 +167,15 @@ class Goal:
 # -- evaluation results --------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
 class ConditionResult:
+    """One condition's outcome.  ``constraint`` marks forbidden-relation conditions: they decide
+    satisfaction but do not count towards progress (doing nothing must not earn progress)."""
+
     description: str
     satisfied: bool
     achieved: int
     total: int
     unmet: tuple[str, ...] = ()
+    constraint: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -288,7 +292,7 @@ class GroundGoal:
             if isinstance(p, _Loc):
                 bad = [o for o in p.objs if (loc[o] in p.codes) == p.negated]
                 results.append(ConditionResult(p.label, not bad, len(p.objs) - len(bad), len(p.objs),
-                                               tuple(f"{p.label}: {names[o]}" for o in bad)))
+                                               tuple(f"{p.label}: {names[o]}" for o in bad), p.negated))
             elif isinstance(p, _St):
                 ok = bool(opened >> p.obj & 1) == p.want_open
                 results.append(ConditionResult(p.label, ok, int(ok), 1, () if ok else (p.label,)))
@@ -306,11 +310,13 @@ class GroundGoal:
             else:
                 evals = [a.evaluate(state) for a in p.alternatives]
                 best_eval = max(evals, key=lambda e: (e.satisfied, e.progress))
-                achieved = sum(c.achieved for c in best_eval.conditions)
-                total = sum(c.total for c in best_eval.conditions)
+                inner = [c for c in best_eval.conditions if not c.constraint] or list(best_eval.conditions)
+                achieved = sum(c.achieved for c in inner)
+                total = sum(c.total for c in inner)
                 results.append(ConditionResult(p.label, best_eval.satisfied, achieved, total, best_eval.unmet))
-        total = sum(r.total for r in results)
-        achieved = sum(r.achieved for r in results)
+        scored = [r for r in results if not r.constraint] or results
+        total = sum(r.total for r in scored)
+        achieved = sum(r.achieved for r in scored)
         sat = all(r.satisfied for r in results)
         return GoalEvaluation(sat, 1.0 if total == 0 else achieved / total, tuple(results))
 
