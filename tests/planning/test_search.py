@@ -212,6 +212,8 @@ def goal_from_state(rng: random.Random, world: World, target: State) -> Goal:
         if n.state is not None and rng.random() < 0.3:
             conds.append(HasState(n.id, n.state))
     r = rng.random()
+    if not movable:  # a scene of furniture only: the state conditions are the whole goal
+        return Goal(tuple(conds))
     other = rng.choice(movable)
     away = [p for p in places if p != loc[other].object and p != other]
     if r < 0.3 and away:

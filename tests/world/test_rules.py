@@ -275,3 +275,17 @@ def test_run_time_relations_hand_and_out() -> None:
     fallen = apply_command(g, "move milk to table")  # out is not on: the move is real
     assert fallen.ok and Edge("milk", "on", "table") in fallen.graph.edges
     assert World(g).to_graph(World(g).initial).edges == g.edges
+
+
+def test_in_something_that_cannot_contain_lands_on_it() -> None:
+    """GSR's rules accept ``move X in milk``; the simulator then finds X resting on the milk."""
+    from robosr.schema import validate
+
+    w = _world(["table", "red_cube1", "milk"], ["red_cube1(on)table", "milk(on)table"])
+    out = _move(w, "red_cube1", "milk")
+    assert out.ok
+    g = w.to_graph(out.state)
+    assert g.location("red_cube1") == Edge("red_cube1", "on", "milk")
+    assert validate(g).ok
+    # now red_cube1 is on the milk: rule 7 (target covered) fires before rule 11
+    assert w.move(out.state, w.index["red_cube1"], w.index["milk"], IN).reason is Reason.TARGET_COVERED

@@ -163,6 +163,7 @@ class World:
         "_base_loc_edges",
         "above",
         "base",
+        "can_contain",
         "capacity",
         "closable_target",
         "container_ids",
@@ -195,6 +196,7 @@ class World:
         self.is_cube = tuple(nd.category == "cube" for nd in graph.nodes)
         self.cube_or_mug_name = tuple("cube" in nd.id or "mug" in nd.id for nd in graph.nodes)
         self.is_container = tuple(nd.category in ("box", "lid_box", "drawer") for nd in graph.nodes)
+        self.can_contain = tuple(nd.affordances.container for nd in graph.nodes)
         self.is_drawer = tuple(nd.category == "drawer" for nd in graph.nodes)
         self.openable = tuple(nd.affordances.openable for nd in graph.nodes)
         self.closable_target = tuple(nd.category in ("lid_box", "drawer") for nd in graph.nodes)
@@ -372,6 +374,8 @@ class World:
                 is_cube = self.is_cube
                 if sum(1 for j, c in enumerate(loc) if c == code and is_cube[j]) >= MAX_CUBES:
                     return Outcome(False, state, Reason.TARGET_FULL, (("y", names[y]),))
+            if rel == IN and not self.can_contain[y]:
+                code = y * 4 + ON  # "in" something that cannot contain (milk, a book): it lands on top
         if lx == code:
             return Outcome(False, state, Reason.ALREADY_THERE,
                            (("x", names[x]), ("y", names[y]), ("rel", REL_NAMES[code & 3])))

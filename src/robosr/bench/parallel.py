@@ -1,0 +1,189 @@
+"""Benchmark execution: resume from ``episodes.jsonl``, optional worker processes, reports.
+
+Workers are ``spawn`` processes (safe on every platform, no forked state): each
+builds the agent once from its registry name and options, receives picklable
+tasks, and returns episode records as versioned JSON, which the parent
+validates and appends in task order.  Nothing in an episode depends on the
+process or the order it runs in (agents are reset per episode, perturbations
+are keyed by seed and task id), so ``workers=K`` gives the same records as
+``workers=1`` up to the timing fields.
+
+``run.json`` pins the run's configuration: resuming into a folder that holds
+another configuration is refused instead of mixing results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import multiprocessing as mp
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from robosr.agents.base import AGENTS, AgentConfig, _load_builtin_agents
+from robosr.bench.perturb import DEFAULT_PROBABILITY
+from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
+from robosr.bench.runner import DEFAULT_MAX_STEPS, run_episode, with_instructions
+from robosr.errors import ConfigError, SchemaError
+from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text
+
+if TYPE_CHECKING:
+    from robosr.tasks.task import Task
+
+RUN_FORMAT = "robosr.bench.run"
+RUN_VERSION = 1
+EPISODES = "episodes.jsonl"
+RUN_FILE = "run.json"
+
+
+def agent_config(name: str, options: Mapping[str, Any]) -> AgentConfig:
+    """The registered config for ``name`` with ``options`` (unknown options are rejected)."""
+    _load_builtin_agents()
+    cls = AGENTS.get(name)
+    fields = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(options) - fields
+    if unknown:
+        raise ConfigError(f"agent {name!r} has no option(s) {sorted(unknown)}; options: {sorted(fields)}")
+    return cls(**options)
+
+
+def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, max_steps: int,
+               perturb_probability: float, instructions: Mapping[int, str] | None) -> dict[str, Any]:
+    digest = None
+    if instructions:
+        blob = json.dumps({str(k): v for k, v in sorted(instructions.items())}, ensure_ascii=False)
+        digest = hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return {"format": RUN_FORMAT, "version": RUN_VERSION, "agent": agent, "options": dict(options),
+            "privileged": bool(AGENTS.get(agent).privileged), "mode": mode.value, "seed": seed,
+            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest}
+
+
+def _check_run_file(out: Path, config: dict[str, Any]) -> None:
+    path = out / RUN_FILE
+    if path.exists():
+        try:
+            old = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise SchemaError(f"{path} is not valid JSON: {exc}") from None
+        if old != config:
+            diff = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k))
+            raise ConfigError(f"{out} holds a run with a different configuration (differs in {diff}); "
+                              f"use another --out folder or delete {path}")
+    else:
+        atomic_write_json(path, config)
+
+
+def load_episodes(path: Path) -> list[EpisodeRecord]:
+    """Finished episodes of ``episodes.jsonl``; a torn last line (crash mid-write) is dropped from the file."""
+    if not path.exists():
+        return []
+    lines = path.read_text(encoding="utf-8").splitlines()
+    records: list[EpisodeRecord] = []
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            doc = json.loads(line)
+        except json.JSONDecodeError as exc:
+            if i == len(lines) - 1:
+                atomic_write_text(path, "".join(ln + "\n" for ln in lines[:i]))
+                break
+            raise SchemaError(f"{path}:{i + 1}: not valid JSON: {exc}") from None
+        records.append(episode_from_json(doc, f"{path.name}:{i + 1}"))
+    return records
+
+
+# -- worker processes ----------------------------------------------------------------------
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(agent: str, options: dict[str, Any], mode: str, seed: int, max_steps: int, p: float) -> None:
+    # An initializer that raises makes the pool respawn workers forever: keep the error for _work instead.
+    try:
+        built = agent_config(agent, options).build()
+    except Exception as exc:
+        _WORKER.update(error=f"agent {agent!r} could not be built in a worker: {type(exc).__name__}: {exc}")
+        return
+    _WORKER.update(agent=built, mode=mode, seed=seed, max_steps=max_steps, p=p, error=None)
+
+
+def _work(item: tuple[Task, str | None]) -> dict[str, Any]:
+    task, shown = item
+    w = _WORKER
+    if w.get("error"):
+        raise ConfigError(w["error"])
+    rec = run_episode(task, w["agent"], mode=w["mode"], seed=w["seed"], max_steps=w["max_steps"], instruction=shown,
+                      perturb_probability=w["p"])
+    return episode_to_json(rec)
+
+
+def execute(
+    tasks: Sequence[Task],
+    agent_name: str,
+    agent_options: dict[str, Any],
+    *,
+    mode: Mode | str,
+    seed: int,
+    workers: int,
+    out_dir: str | Path,
+    instructions: Mapping[int, str] | None,
+    max_steps: int | None,
+    perturb_probability: float = DEFAULT_PROBABILITY,
+    on_episode: Callable[[EpisodeRecord], None] | None = None,
+    plots: bool = False,
+) -> dict[str, Any]:
+    from robosr.bench.report import build_summary, write_reports
+
+    try:
+        mode = Mode(mode)
+    except ValueError:
+        raise ConfigError(f"unknown mode {mode!r}; expected one of {[m.value for m in Mode]}") from None
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
+    budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
+    ids = [t.id for t in tasks]
+    dup = sorted({i for i in ids if ids.count(i) > 1}) if len(set(ids)) != len(ids) else []
+    if dup:
+        raise ConfigError(f"task ids must be unique to resume runs; duplicated: {dup[:5]}")
+    cfg_obj = agent_config(agent_name, agent_options)  # validates the options before any work
+    agent_options = dataclasses.asdict(cfg_obj)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions)
+    _check_run_file(out, config)
+    episodes_path = out / EPISODES
+    wanted = set(ids)
+    done = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted}
+    todo = [(t, s) for t, s in with_instructions(tasks, instructions) if (t.id, seed) not in done]
+    for r in done.values():
+        if on_episode is not None:
+            on_episode(r)
+    t0 = time.perf_counter()
+
+    def finish(rec: EpisodeRecord, doc: dict[str, Any]) -> None:
+        append_jsonl(episodes_path, doc)
+        done[(rec.task_id, rec.seed)] = rec
+        if on_episode is not None:
+            on_episode(rec)
+
+    if todo and workers == 1:
+        agent = cfg_obj.build()
+        for task, shown in todo:
+            rec = run_episode(task, agent, mode=mode, seed=seed, max_steps=budget, instruction=shown,
+                              perturb_probability=perturb_probability)
+            finish(rec, episode_to_json(rec))
+    elif todo:
+        ctx = mp.get_context("spawn")
+        chunk = max(1, len(todo) // (workers * 4))
+        with ctx.Pool(min(workers, len(todo)), initializer=_init_worker,
+                      initargs=(agent_name, agent_options, mode.value, seed, budget, perturb_probability)) as pool:
+            for doc in pool.imap(_work, todo, chunksize=chunk):
+                finish(episode_from_json(doc, "worker"), doc)
+    wall = time.perf_counter() - t0
+    records = [done[(t.id, seed)] for t in tasks]
+    summary = build_summary(records, config, wall_seconds=wall, workers=workers)
+    write_reports(out, summary, plots=plots)
+    return summary

@@ -1,0 +1,180 @@
+"""Reports: ``summary.json`` (atomic), ``table.md`` in the paper's layout, PNG plots, run comparison.
+
+The table has one row per run (agent), columns SOD/SAS/GCG x Easy/Medium/
+Difficult and overall Task Progress; privileged agents (which see the
+evaluator's goal) are marked with a dagger so they are never mistaken for
+instruction-following agents.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from robosr.bench.metrics import CELL_ORDER, Failure, summarise
+from robosr.bench.records import EpisodeRecord
+from robosr.errors import SchemaError, VersionError
+from robosr.fsio import atomic_write_json, atomic_write_text
+from robosr.tasks.task import LEVEL_TITLES, LEVELS, SUITES
+
+SUMMARY_FORMAT = "robosr.bench.summary"
+SUMMARY_VERSION = 1
+PRIVILEGED_MARK = "†"
+
+
+def run_label(config: dict[str, Any]) -> str:
+    """``planner``, or ``llm:<model>`` when the agent has a model option."""
+    model = config.get("options", {}).get("model")
+    return f"{config['agent']}:{model}" if model else str(config["agent"])
+
+
+def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, wall_seconds: float = 0.0,
+                  workers: int = 1) -> dict[str, Any]:
+    agg = summarise(records)
+    return {
+        "format": SUMMARY_FORMAT,
+        "version": SUMMARY_VERSION,
+        "agent": config["agent"],
+        "label": run_label(config),
+        "privileged": config["privileged"],
+        "mode": config["mode"],
+        "seed": config["seed"],
+        "config": config,
+        "cells": agg["cells"],
+        "suites": agg["suites"],
+        "levels": agg["levels"],
+        "overall": agg["overall"],
+        "timing": {
+            "episodes": len(records),
+            "wall_seconds_this_invocation": wall_seconds,
+            "workers": workers,
+            "episode_seconds": sum(r.seconds for r in records),
+            "agent_seconds": sum(r.agent_seconds for r in records),
+        },
+    }
+
+
+def load_summary(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    if p.is_dir():
+        p = p / "summary.json"
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SchemaError(f"no benchmark summary at {p}") from None
+    except json.JSONDecodeError as exc:
+        raise SchemaError(f"{p} is not valid JSON: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("format") != SUMMARY_FORMAT:
+        raise SchemaError(f"{p} is not a robosr benchmark summary (format {SUMMARY_FORMAT!r})")
+    if doc.get("version") != SUMMARY_VERSION:
+        raise VersionError(f"{p}: unsupported summary version {doc.get('version')!r}")
+    return doc
+
+
+def _fmt(x: float | None) -> str:
+    return "–" if x is None else f"{x:.2f}"
+
+
+def markdown_table(summaries: Sequence[dict[str, Any]], *, key: str = "task_progress",
+                   runs: Sequence[str] | None = None) -> str:
+    """One row per summary; columns SOD/SAS/GCG x Easy/Medium/Difficult and overall (``runs``: a
+    leading column naming each run, for comparisons)."""
+    head1 = ["Agent", "Mode"] + [f"{s} {LEVEL_TITLES[lv]}" for s in SUITES for lv in LEVELS] + ["TP", "SR", "n"]
+    if key != "task_progress":
+        head1[-3] = "strict TP"
+    lead = ["Run"] if runs is not None else []
+    lines = ["| " + " | ".join(lead + head1) + " |",
+             "|" + "|".join(["---"] * (2 + len(lead)) + ["---:"] * (len(head1) - 2)) + "|"]
+    extra = sorted({c for s in summaries for c in s["cells"] if c not in CELL_ORDER})
+    if extra:
+        lines[0] = lines[0][:-1] + "".join(f" {c} |" for c in extra)
+        lines[1] += "---:|" * len(extra)
+    for i, s in enumerate(summaries):
+        name = s.get("label", s["agent"]) + (f" {PRIVILEGED_MARK}" if s["privileged"] else "")
+        cells = [_fmt(s["cells"][c][key]) if c in s["cells"] else "–" for c in CELL_ORDER]
+        sr = "success_rate" if key == "task_progress" else "strict_success_rate"
+        row = [name, s["mode"]] + cells + [_fmt(s["overall"][key]), _fmt(s["overall"][sr]), str(s["overall"]["n"])]
+        row += [_fmt(s["cells"][c][key]) if c in s["cells"] else "–" for c in extra]
+        if runs is not None:
+            row.insert(0, runs[i])
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def table_document(summaries: Sequence[dict[str, Any]], runs: Sequence[str] | None = None) -> str:
+    parts = ["# Task Progress (official GSR-bench judges)\n", markdown_table(summaries, runs=runs),
+             f"\n{PRIVILEGED_MARK} privileged: the agent sees the evaluator's goal (an upper bound, not an "
+             "instruction follower). TP = mean progress, SR = True Success rate.\n",
+             "\n# Strict Task Progress (evaluator goal checked exactly)\n",
+             markdown_table(summaries, key="strict_task_progress", runs=runs),
+             "\n# Failure categories (episodes that are not a True Success)\n"]
+    kinds = [f.value for f in Failure]
+    lead = "| Run " if runs is not None else ""
+    parts.append(f"{lead}| Agent | Mode | " + " | ".join(kinds) + " |\n" + "|---" * (2 + (runs is not None))
+                 + "|" + "---:|" * len(kinds) + "\n")
+    for i, s in enumerate(summaries):
+        f = s["overall"]["failures"]
+        name = s.get("label", s["agent"]) + (f" {PRIVILEGED_MARK}" if s["privileged"] else "")
+        run = f"| {runs[i]} " if runs is not None else ""
+        parts.append(f"{run}| {name} | {s['mode']} | " + " | ".join(str(f.get(k, 0)) for k in kinds) + " |\n")
+    return "".join(parts)
+
+
+def write_reports(out: Path, summary: dict[str, Any], *, plots: bool = False) -> list[Path]:
+    atomic_write_json(out / "summary.json", summary)
+    atomic_write_text(out / "table.md", table_document([summary]))
+    written = [out / "summary.json", out / "table.md"]
+    if plots:
+        written += write_plots(out, summary)
+    return written
+
+
+def write_plots(out: Path, summary: dict[str, Any]) -> list[Path]:
+    """``tp_per_cell.png`` and ``failures_per_suite.png`` (matplotlib, Agg backend)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    label = summary.get("label", summary["agent"]) + (f" {PRIVILEGED_MARK}" if summary["privileged"] else "")
+    cells = list(summary["cells"])
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(cells) + 2), 3.6))
+    xs = range(len(cells))
+    ax.bar([x - 0.2 for x in xs], [summary["cells"][c]["task_progress"] for c in cells], 0.4, label="official TP")
+    ax.bar([x + 0.2 for x in xs], [summary["cells"][c]["strict_task_progress"] for c in cells], 0.4,
+           label="strict TP")
+    ax.set_xticks(list(xs), [c.replace("/", "\n") for c in cells], fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("Task Progress")
+    ax.set_title(f"{label} ({summary['mode']})")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    p1 = out / "tp_per_cell.png"
+    fig.savefig(p1, dpi=120)
+    plt.close(fig)
+
+    suites = list(summary["suites"])
+    kinds = [f.value for f in Failure]
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    bottom = [0] * len(suites)
+    for k in kinds:
+        vals = [summary["suites"][s]["failures"][k] for s in suites]
+        if any(vals):
+            ax.bar(suites, vals, bottom=bottom, label=k)
+            bottom = [b + v for b, v in zip(bottom, vals)]
+    ax.set_ylabel("failed episodes")
+    ax.set_title(f"Failure categories per suite — {label} ({summary['mode']})", fontsize=9)
+    if any(bottom):
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    p2 = out / "failures_per_suite.png"
+    fig.savefig(p2, dpi=120)
+    plt.close(fig)
+    return [p1, p2]
+
+
+def compare(dirs: Sequence[str | Path]) -> str:
+    """One markdown document (TP, strict TP, failures) over several run folders, one row each."""
+    return table_document([load_summary(d) for d in dirs], runs=[Path(d).name or str(d) for d in dirs])

@@ -1,0 +1,159 @@
+"""``robosr bench``: closed-loop GSR-bench evaluation (``gsr``) and run comparison (``compare``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+bench_app = typer.Typer(help="Closed-loop benchmark of agents on GSR-bench tasks.", no_args_is_help=True)
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(bench_app, name="bench")
+
+
+def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
+    """``key=value`` strings -> typed options of the agent's config dataclass."""
+    from robosr.agents.base import AGENTS, _load_builtin_agents
+    from robosr.errors import ConfigError
+
+    _load_builtin_agents()
+    cls = AGENTS.get(agent)
+    fields = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, raw = pair.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or not key:
+            raise ConfigError(f"--agent-option expects key=value, got {pair!r}")
+        if key not in fields:
+            raise ConfigError(f"agent {agent!r} has no option {key!r}; options: {sorted(fields)}")
+        kind = fields[key]
+        value = raw.strip()
+        try:
+            if "None" in kind and value.lower() in ("none", "null", ""):
+                out[key] = None
+            elif kind.startswith("bool"):
+                if value.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                    raise ValueError(value)
+                out[key] = value.lower() in ("true", "1", "yes")
+            elif kind.startswith("int"):
+                out[key] = int(value)
+            elif kind.startswith("float"):
+                out[key] = float(value)
+            else:
+                out[key] = raw
+        except ValueError:
+            raise ConfigError(f"agent option {key}={raw!r}: expected {kind}") from None
+    return out
+
+
+def read_instructions(path: Path) -> dict[int, str]:
+    """``{"<config number>": "<instruction>", ...}`` -> ``{number: instruction}``."""
+    from robosr.errors import SchemaError
+
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SchemaError(f"instructions file not found: {path}") from None
+    except json.JSONDecodeError as exc:
+        raise SchemaError(f"{path} is not valid JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise SchemaError(f"{path}: expected an object mapping config numbers to instructions")
+    out: dict[int, str] = {}
+    for k, v in doc.items():
+        if not (isinstance(k, str) and k.strip().isdigit()):
+            raise SchemaError(f"{path}: key {k!r} is not a config number")
+        if not isinstance(v, str) or not v.strip():
+            raise SchemaError(f"{path}: instruction for config {k} must be a non-empty string, got {v!r}")
+        out[int(k)] = v
+    return out
+
+
+@bench_app.command("gsr")
+def bench_gsr(
+    agent: Annotated[str, typer.Option("--agent", "-a", help="registered agent: planner, interpreter, llm, random, ...")],
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="run folder (episodes.jsonl, summary.json, table.md); default runs/<agent>-<mode>-seed<S>")] = None,  # noqa: UP045
+    configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml (default: bundled sample)")] = None,  # noqa: UP045
+    generate: Annotated[Optional[int], typer.Option("--generate", help="procedural suites: N tasks per cell")] = None,  # noqa: UP045
+    mode: Annotated[str, typer.Option("--mode", help="reference | feedback | perturb")] = "reference",
+    seed: Annotated[int, typer.Option("--seed", help="episode seed (perturbations; task generation)")] = 0,
+    workers: Annotated[int, typer.Option("--workers", "-j", help="worker processes")] = 1,
+    max_steps: Annotated[Optional[int], typer.Option("--max-steps", help="step budget (default per mode: 14/20/28)")] = None,  # noqa: UP045
+    instructions: Annotated[Optional[Path], typer.Option("--instructions", help="JSON: config number -> instruction shown")] = None,  # noqa: UP045
+    agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable)")] = None,  # noqa: UP045
+    perturb_p: Annotated[float, typer.Option("--perturb-p", help="perturbation probability per turn")] = 0.3,
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
+) -> None:
+    """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from robosr.bench.records import EpisodeRecord
+    from robosr.bench.report import table_document
+    from robosr.bench.runner import run_benchmark
+    from robosr.errors import ConfigError
+
+    if generate is not None and configs is not None:
+        raise ConfigError("give either --configs or --generate, not both")
+    if generate is not None:
+        if generate < 1:
+            raise ConfigError(f"--generate needs N >= 1 tasks per cell, got {generate}")
+        try:
+            from robosr.tasks.generate import generate_tasks
+        except ModuleNotFoundError as exc:
+            raise ConfigError(f"procedural task generation is not available in this build ({exc})") from None
+        tasks = generate_tasks(generate, seed)
+    else:
+        from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+
+        tasks = load_gsr_tasks(configs if configs is not None else sample_configs_path())
+    shown = read_instructions(instructions) if instructions is not None else None
+    if shown:
+        numbers = {t.number for t in tasks}
+        unknown = sorted(set(shown) - numbers)
+        if unknown:
+            typer.echo(f"warning: --instructions names config(s) not in this run: {unknown[:10]}", err=True)
+    options = coerce_options(agent, agent_option or [])
+    if out is None:
+        tag = f"gen{generate}-" if generate is not None else ""
+        out = Path("runs") / f"{agent}-{mode}-{tag}seed{seed}"
+    errors = 0
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TextColumn("{task.fields[status]}"), transient=False) as progress:
+        bar = progress.add_task(f"{agent} ({mode})", total=len(tasks), status="")
+        tp_sum = 0.0
+        seen = 0
+
+        def on_episode(rec: EpisodeRecord) -> None:
+            nonlocal tp_sum, seen, errors
+            seen += 1
+            tp_sum += rec.official_progress
+            errors += rec.error is not None
+            progress.update(bar, advance=1, status=f"TP {tp_sum / seen:.3f}")
+
+        summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
+                                instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
+                                on_episode=on_episode, plots=plots)
+    typer.echo(table_document([summary]))
+    if errors:
+        typer.echo(f"warning: {errors} episode(s) ended with an agent error (see 'error' in episodes.jsonl)", err=True)
+    typer.echo(f"wrote {out / 'summary.json'}, {out / 'episodes.jsonl'}, {out / 'table.md'}")
+
+
+@bench_app.command("compare")
+def bench_compare(
+    dirs: Annotated[list[Path], typer.Argument(help="run folders (each with summary.json)")],
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="also write the table to this file")] = None,  # noqa: UP045
+) -> None:
+    """Put several benchmark runs in one table (rows = runs, columns = suite x level)."""
+    from robosr.bench.report import compare
+    from robosr.fsio import atomic_write_text
+
+    text = compare(dirs)
+    typer.echo(text)
+    if out is not None:
+        atomic_write_text(out, text)
