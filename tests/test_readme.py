@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 from pathlib import Path
@@ -30,7 +31,7 @@ def test_readme_test_command_is_what_ci_runs() -> None:
     assert tests[0] == _ci_command()
 
 
-def test_readme_main_command_exists(capsys: pytest.CaptureFixture[str]) -> None:
+def test_readme_main_command_exists(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     setup = [ln for ln in _bash_lines() if "pip install" in ln and "python -m pytest" not in ln]
     assert len(setup) == 1, setup
     main_cmd = setup[0].rsplit("&&", 1)[1].split()
@@ -38,9 +39,11 @@ def test_readme_main_command_exists(capsys: pytest.CaptureFixture[str]) -> None:
     assert main_cmd[0] in scripts and scripts[main_cmd[0]] == "robosr.cli.main:main"
     from robosr.cli.main import main
 
-    assert main(main_cmd[1:]) == 0
+    assert main([*main_cmd[1:], "--out", str(tmp_path / "run")]) == 0
     out = capsys.readouterr().out
-    assert out.count(": solved,") == 9  # the nine bundled configs, planned and scored
+    assert "| interpreter | reference |" in out  # the paper-style table
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text(encoding="utf-8"))
+    assert summary["overall"]["n"] == 9 and summary["overall"]["task_progress"] >= 0.95
 
 
 def test_readme_cli_examples_are_real_commands(capsys: pytest.CaptureFixture[str]) -> None:

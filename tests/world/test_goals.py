@@ -262,3 +262,16 @@ def test_forbidden_conditions_gate_success_but_earn_no_progress() -> None:
     assert ev.conditions[1].constraint and ev.conditions[1].satisfied
     only_forbidden = Goal((NotLocated("milk", "in", "red_box"),))
     assert evaluate(only_forbidden, g).progress == 1.0
+
+
+def test_an_empty_name_list_selects_nothing_and_round_trips() -> None:
+    from robosr.schema import from_wire
+    from robosr.world.goal_io import goal_from_json, goal_to_json
+    from robosr.world.goals import Goal, Located, Selector
+
+    g = from_wire(["table", "red_box", "red_cube1"], ["red_box(on)table", "red_cube1(on)table"])
+    assert Selector(names=()).resolve(g) == ()
+    assert Selector().resolve(g) == ("red_box", "red_cube1")
+    goal = Goal((Located(Selector(names=()), "in", "red_box"),))
+    assert goal_from_json(goal_to_json(goal)) == goal
+    assert goal_from_json(goal_to_json(Goal((Located(Selector(), "in", "red_box"),)))).conditions[0].subject.names is None

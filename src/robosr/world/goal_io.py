@@ -21,7 +21,7 @@ def _selector_to_json(s: Selector) -> dict[str, Any]:
         out["colour"] = s.colour
     if s.family is not None:
         out["family"] = s.family
-    if s.names:
+    if s.names is not None:
         out["names"] = list(s.names)
     if s.located is not None:
         out["located"] = list(s.located)
@@ -87,7 +87,7 @@ def _subject_from_json(v: Any, path: str) -> Subject:
         categories=_strs(s.get("categories", []), f"{path}.select.categories"),
         colour=_str(s["colour"], f"{path}.select.colour") if "colour" in s else None,
         family=_str(s["family"], f"{path}.select.family") if "family" in s else None,
-        names=_strs(s.get("names", []), f"{path}.select.names"),
+        names=_strs(s["names"], f"{path}.select.names") if "names" in s else None,
         located=located,
         exclude=_strs(s.get("exclude", []), f"{path}.select.exclude"),
         exclude_categories=_strs(s.get("exclude_categories", []), f"{path}.select.exclude_categories"),

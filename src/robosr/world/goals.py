@@ -35,7 +35,7 @@ class Selector:
     categories: tuple[str, ...] = ()
     colour: str | None = None
     family: str | None = None
-    names: tuple[str, ...] = ()
+    names: tuple[str, ...] | None = None  # None: no name filter; (): selects nothing
     located: tuple[str, str] | None = None  # (relation, target) in the initial scene
     exclude: tuple[str, ...] = ()
     exclude_categories: tuple[str, ...] = ()
@@ -44,7 +44,7 @@ class Selector:
         node = graph.node(node_id)
         if not node.affordances.movable or node_id in self.exclude:
             return False
-        if self.names and node_id not in self.names:
+        if self.names is not None and node_id not in self.names:
             return False
         if self.categories and node.category not in self.categories:
             return False
@@ -62,14 +62,14 @@ class Selector:
         return True
 
     def resolve(self, graph: SceneGraph) -> tuple[str, ...]:
-        for n in self.names:
+        for n in self.names or ():
             if n not in graph:
                 raise GoalError(f"selector names {n!r}, which is not in the scene")
         return tuple(n.id for n in graph.nodes if self.matches(graph, n.id))
 
     def describe(self) -> str:
-        if self.names and not (self.categories or self.colour or self.family):
-            return ", ".join(self.names)
+        if self.names is not None and not (self.categories or self.colour or self.family):
+            return ", ".join(self.names) if self.names else "nothing"
         parts = ["every"]
         if self.colour:
             parts.append(self.colour)

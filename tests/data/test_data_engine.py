@@ -1,0 +1,163 @@
+"""Data engine: smoke builds, verification (and that it catches bad labels), determinism, resume, splits."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pyarrow")
+
+from robosr.data.config import BuildConfig, preset
+from robosr.data.engine import build, load_manifest
+from robosr.data.records import TaskType
+from robosr.data.shards import iter_rows
+from robosr.data.verify import Checker, Problem, verify_dataset
+from robosr.errors import ConfigError
+from robosr.prompts import robosr_planning_messages
+from robosr.schema.jsonio import loads
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("smoke")
+    build(preset("smoke"), out)
+    return out
+
+
+def _digest(out: Path) -> str:
+    h = hashlib.sha256()
+    for row in iter_rows(out):
+        h.update(json.dumps(row, sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def test_smoke_counts_follow_the_mix(smoke: Path) -> None:
+    man = load_manifest(smoke)
+    assert man is not None and man["complete"]
+    want = {t.value: n for t, n in preset("smoke").targets().items()}
+    assert man["counts"] == want
+    assert sum(want.values()) == 400
+    assert (smoke / "README.md").read_text().count("| next_action |") == 2  # counts and lengths tables
+
+
+def test_smoke_dataset_verifies(smoke: Path) -> None:
+    rep = verify_dataset(smoke)
+    assert rep.checked == 400
+    assert rep.bad == []
+    assert set(rep.by_type) == {t.value for t in TaskType}
+
+
+def test_rows_follow_the_contract(smoke: Path) -> None:
+    for row in iter_rows(smoke):
+        assert [m["role"] for m in row["messages"]] == ["system", "user", "assistant"]
+        assert row["reference"] == row["messages"][-1]["content"]
+        assert row["valid_objects"] == list(loads(row["scene_graph"]).ids)
+        if row["task_type"] == "next_action" and not json.loads(row["meta"])["noise"]:
+            meta = json.loads(row["meta"])
+            if meta["history"] == 0:
+                want = robosr_planning_messages(loads(row["scene_graph"]), row["instruction"])
+                assert row["messages"][:2] == want
+
+
+def test_held_out_families_only_in_test(tmp_path: Path) -> None:
+    cfg = preset("smoke", samples=600)
+    build(cfg, tmp_path)
+    splits: dict[str, set[str]] = {}
+    for row in iter_rows(tmp_path, ["family", "split"]):
+        splits.setdefault(row["family"], set()).add(row["split"])
+    for fam in cfg.holdout_families:
+        assert splits.get(fam, {"test"}) == {"test"}
+    assert any(s != {"test"} for s in splits.values())
+
+
+def test_load_dataset_reads_the_shards(smoke: Path) -> None:
+    datasets = pytest.importorskip("datasets")
+    ds = datasets.load_dataset("parquet", data_files=str(smoke / "data" / "*.parquet"), split="train")
+    assert len(ds) == 400
+    assert ds[0]["messages"][0]["role"] == "system"
+
+
+def test_deterministic_across_worker_counts(tmp_path: Path, smoke: Path) -> None:
+    build(preset("smoke"), tmp_path / "w2", workers=2)
+    assert _digest(tmp_path / "w2") == _digest(smoke)
+
+
+def test_resume_skips_finished_shards_and_gives_the_same_data(tmp_path: Path, smoke: Path) -> None:
+    out = tmp_path / "r"
+    shutil.copytree(smoke, out)
+    man = json.loads((out / "manifest.json").read_text())
+    assert len(man["shards"]) >= 2
+    last = man["shards"].pop()
+    (out / last["file"]).unlink()
+    man["complete"] = False
+    (out / "manifest.json").write_text(json.dumps(man))
+    summary = build(preset("smoke"), out)
+    assert summary.resumed_shards == len(man["shards"])
+    assert _digest(out) == _digest(smoke)
+
+
+def test_resume_rejects_a_different_config(smoke: Path) -> None:
+    with pytest.raises(ConfigError, match="different config"):
+        build(preset("smoke", seed=7), smoke)
+
+
+def test_config_round_trips_strictly() -> None:
+    cfg = preset("paper")
+    assert BuildConfig.from_json(cfg.to_json()) == cfg
+    assert sum(cfg.targets().values()) == 1_600_000
+    doc = cfg.to_json() | {"bogus": 1}
+    with pytest.raises(Exception, match="bogus"):
+        BuildConfig.from_json(doc)
+
+
+def _first(out: Path, ttype: str, pred=lambda r: True) -> dict:
+    return next(r for r in iter_rows(out) if r["task_type"] == ttype and pred(r))
+
+
+def test_verify_catches_a_wrong_forward_target(smoke: Path) -> None:
+    row = _first(smoke, "forward", lambda r: r["reference"] != "(no change)")
+    row["reference"] = row["messages"][-1]["content"] = "(no change)"
+    assert Checker().check(row)[0] is Problem.FORWARD_MISMATCH
+
+
+def test_verify_catches_a_suboptimal_or_invalid_next_action(smoke: Path) -> None:
+    row = _first(smoke, "next_action", lambda r: "END" not in r["reference"])
+    g = loads(row["scene_graph"])
+    movable = [n.id for n in g.nodes if n.affordances.movable and n.category == "cube"]
+    bad = dict(row)
+    bad["reference"] = f"Action: move {movable[0]} in {movable[0]}"
+    bad["messages"] = row["messages"][:2] + [{"role": "assistant", "content": bad["reference"]}]
+    assert Checker().check(bad)[0] in (Problem.ACTION_INVALID, Problem.ACTION_NOT_OPTIMAL)
+    end = dict(row)
+    end["reference"] = "Action: END"
+    end["messages"] = row["messages"][:2] + [{"role": "assistant", "content": "Action: END"}]
+    assert Checker().check(end)[0] is Problem.END_TOO_EARLY
+
+
+def test_verify_catches_a_wrong_inverse_and_goal_target(smoke: Path) -> None:
+    row = _first(smoke, "inverse")
+    lines = row["reference"].splitlines()
+    row["reference"] = row["messages"][-1]["content"] = "\n".join(lines[:-1] or ["open nothing_here"])
+    assert Checker().check(row)[0] in (Problem.INVERSE_MISMATCH, Problem.INVERSE_INVALID, Problem.SCHEMA)
+    g = _first(smoke, "goal_interp", lambda r: " in " in r["reference"] or " on " in r["reference"])
+    g["reference"] = g["messages"][-1]["content"] = "table on table"
+    assert Checker().check(g)[0] is Problem.GOAL_TARGET_FALSE
+
+
+def test_sampled_verification_checks_a_subset(smoke: Path) -> None:
+    rep = verify_dataset(smoke, sample_rate=0.25)
+    assert 40 < rep.checked < 200 and rep.checked + rep.skipped == 400 and rep.ok
+
+
+def test_ray_engine_matches_local(tmp_path: Path, smoke: Path) -> None:
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        build(preset("smoke"), tmp_path / "ray", engine="ray", workers=1)
+    finally:
+        ray.shutdown()
+    assert _digest(tmp_path / "ray") == _digest(smoke)
