@@ -232,3 +232,14 @@ def test_config_validation() -> None:
         build_agent("llm", model="m", base_url="localhost:8000")
     with pytest.raises(ConfigError, match="retries"):
         build_agent("llm", model="m", retries=-1)
+
+
+def test_extra_body_reaches_the_server_and_is_validated(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: (200, completion("END"), 0.0))
+    extra = '{"chat_template_kwargs": {"enable_thinking": false}}'
+    build_agent("llm", base_url=server.url, model="m", extra_body=extra).complete([{"role": "user", "content": "x"}])
+    assert server.requests[0][2]["chat_template_kwargs"] == {"enable_thinking": False}
+    with pytest.raises(ConfigError, match="JSON object"):
+        build_agent("llm", model="m", extra_body="[1]")
+    with pytest.raises(ConfigError, match="override"):
+        build_agent("llm", model="m", extra_body='{"model": "other"}')

@@ -59,6 +59,9 @@ class LLMConfig(AgentConfig):
     prompt: str = "reference"
     seed: int | None = None  # passed to the endpoint when set (vLLM, OpenAI honour it)
     strip_think: bool = True  # drop <think>...</think> blocks (Qwen3, DeepSeek-R1) before the command is read
+    # JSON object merged into every request body, for server extensions such as vLLM's
+    # '{"chat_template_kwargs": {"enable_thinking": false}}' (a string keeps the config hashable and CLI-friendly)
+    extra_body: str = ""
 
     def build(self) -> LLMAgent:
         if not self.model:
@@ -67,6 +70,16 @@ class LLMConfig(AgentConfig):
             raise ConfigError(f"llm option base_url must start with http:// or https://, got {self.base_url!r}")
         if self.prompt not in PROMPT_STYLES:
             raise ConfigError(f"llm option prompt must be one of {list(PROMPT_STYLES)}, got {self.prompt!r}")
+        if self.extra_body:
+            try:
+                extra = json.loads(self.extra_body)
+            except json.JSONDecodeError as exc:
+                raise ConfigError(f"llm option extra_body must be a JSON object: {exc}") from None
+            if not isinstance(extra, dict):
+                raise ConfigError(f"llm option extra_body must be a JSON object, got {self.extra_body!r}")
+            clash = set(extra) & {"model", "messages"}
+            if clash:
+                raise ConfigError(f"llm option extra_body may not override {sorted(clash)}")
         if self.retries < 0 or self.timeout <= 0 or self.backoff < 0 or self.max_tokens < 1:
             raise ConfigError("llm options need retries >= 0, timeout > 0, backoff >= 0 and max_tokens >= 1")
         return LLMAgent(self)
@@ -109,6 +122,8 @@ class LLMAgent:
                                 "top_p": cfg.top_p, "max_tokens": cfg.max_tokens}
         if cfg.seed is not None:
             body["seed"] = cfg.seed
+        if cfg.extra_body:
+            body.update(json.loads(cfg.extra_body))
         data = json.dumps(body).encode("utf-8")
         headers = {"Content-Type": "application/json"}
         key = os.environ.get(cfg.api_key_env, "") if cfg.api_key_env else ""
