@@ -9,6 +9,7 @@ reports mark them.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
@@ -59,19 +60,25 @@ class AgentConfig:
 AGENTS: Registry[type[AgentConfig]] = Registry("agent")
 
 
-def build_agent(name: str, **options: Any) -> Agent:
-    """Build a registered agent by name with config options (unknown options are rejected)."""
+def agent_config(name: str, options: Mapping[str, Any] | None = None) -> AgentConfig:
+    """The registered config for ``name`` with ``options`` (unknown options are rejected)."""
     import dataclasses
 
     from robosr.errors import ConfigError
 
     _load_builtin_agents()
     cls = AGENTS.get(name)
+    opts = dict(options or {})
     fields = {f.name for f in dataclasses.fields(cls)}
-    unknown = set(options) - fields
+    unknown = set(opts) - fields
     if unknown:
         raise ConfigError(f"agent {name!r} has no option(s) {sorted(unknown)}; options: {sorted(fields)}")
-    return cls(**options).build()
+    return cls(**opts)
+
+
+def build_agent(name: str, **options: Any) -> Agent:
+    """Build a registered agent by name with config options (unknown options are rejected)."""
+    return agent_config(name, options).build()
 
 
 _BUILTIN = ("robosr.agents.planner", "robosr.agents.random", "robosr.agents.llm", "robosr.agents.interpreter",

@@ -23,7 +23,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from robosr.agents.base import AGENTS, AgentConfig, _load_builtin_agents
+from robosr.agents.base import AGENTS, agent_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
 from robosr.bench.runner import DEFAULT_MAX_STEPS, run_episode, with_instructions
@@ -39,15 +39,6 @@ EPISODES = "episodes.jsonl"
 RUN_FILE = "run.json"
 
 
-def agent_config(name: str, options: Mapping[str, Any]) -> AgentConfig:
-    """The registered config for ``name`` with ``options`` (unknown options are rejected)."""
-    _load_builtin_agents()
-    cls = AGENTS.get(name)
-    fields = {f.name for f in dataclasses.fields(cls)}
-    unknown = set(options) - fields
-    if unknown:
-        raise ConfigError(f"agent {name!r} has no option(s) {sorted(unknown)}; options: {sorted(fields)}")
-    return cls(**options)
 
 
 def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, max_steps: int,
