@@ -99,8 +99,8 @@ def run_batched(tasks: Sequence[Task], agent_options: dict[str, Any], *, out_dir
     import dataclasses
     import time
 
-    from robosr.agents.model import ModelAgent
     from robosr.agents.base import agent_config
+    from robosr.agents.model import ModelAgent
     from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
     from robosr.bench.perturb import DEFAULT_PROBABILITY
     from robosr.bench.records import EpisodeRecord, Mode, episode_to_json
