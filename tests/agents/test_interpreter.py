@@ -42,6 +42,8 @@ def located(names, rel, target):
     "Could you please transfer the red cubes to the blue container?",
     "Gather the red blocks and drop them inside the blue box.",
     "pick up all of the red cubes and put them in the blue box",
+    "Red cubes go into the blue box - all of them.",
+    "Move the red cubes, all of them, into the blue box",
 ])
 def test_wordings_of_one_goal(text):
     g = scene()
@@ -184,6 +186,11 @@ def test_uninterpretable_instructions_fail_with_a_reason(text, reason):
     assert not it.ok and it.goal is None
     assert it.failure is reason, (it.failure, it.message)
     assert it.message
+
+
+def test_all_of_them_needs_an_antecedent():
+    it = interpret("Put all of them into the blue box", scene())
+    assert not it.ok and it.failure is FailureReason.AMBIGUOUS_OBJECT
 
 
 def test_failure_is_said_and_ends_the_episode():

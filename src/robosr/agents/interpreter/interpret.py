@@ -105,8 +105,11 @@ def _split_mixed(groups: Sequence[Group], graph: SceneGraph) -> list[Group]:
 
 
 def _check_of(group: Group, graph: SceneGraph) -> None:
-    """'of the cabinet' qualifies drawers and adds nothing; any other 'of ...' is not understood."""
+    """'of the cabinet' qualifies drawers and 'all of them' points back at the objects: both add nothing;
+    any other 'of ...' is not understood."""
     for p in group.phrases:
+        if p.pronoun and not (p.kinds or p.colours or p.names):
+            continue
         nodes = describe_nodes(p, graph) if p.unknown_head is None else []
         if not nodes or not all(graph.node(n).category in ("cabinet", "table") for n in nodes):
             raise Fail(FailureReason.UNSUPPORTED_PHRASE, f"I cannot tell what 'of {p.text}' restricts")
