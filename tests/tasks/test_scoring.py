@@ -161,3 +161,22 @@ def test_sample_initial_scores_are_not_success() -> None:
     for task in load_gsr_tasks(sample_configs_path()):
         s = score_final(task, task.graph)
         assert not s.official.success and not s.strict.success, task.number
+
+
+def test_score_state_agrees_with_score_final_along_every_plan() -> None:
+    from robosr.planning.search import plan
+    from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+    from robosr.tasks.scoring import score_final, score_state
+    from robosr.world.goals import ground
+    from robosr.world.model import World
+
+    for task in load_gsr_tasks(sample_configs_path()):
+        world = World(task.graph)
+        goal = ground(task.goal, world)
+        state = world.initial
+        for action in (None, *plan(world, goal).actions):
+            if action is not None:
+                state = world.apply(state, action).state
+            graph = world.to_graph(state)
+            a, b = score_state(task, goal, state, graph), score_final(task, graph)
+            assert (a.official, a.strict, a.evaluation) == (b.official, b.strict, b.evaluation), task.id

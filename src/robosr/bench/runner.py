@@ -51,9 +51,9 @@ from robosr.errors import ConfigError
 from robosr.schema.graph import SceneGraph
 from robosr.schema.wire import to_wire
 from robosr.tasks.gsr.judge import JudgeKind, official_score
-from robosr.tasks.scoring import score_final
+from robosr.tasks.scoring import score_state
 from robosr.world.commands import extract_command, parse_command
-from robosr.world.goals import AnyOf, Assignment, Goal, Located, ground
+from robosr.world.goals import AnyOf, Assignment, Goal, GroundGoal, Located, ground
 from robosr.world.model import Action, Outcome, State, World
 
 if TYPE_CHECKING:
@@ -71,6 +71,7 @@ class _Compiled:
     edges0: tuple[str, ...]
     subjects: tuple[str, ...]
     targets: tuple[str, ...]
+    goal: GroundGoal
 
 
 def _compiled(task: Task) -> _Compiled:
@@ -80,7 +81,8 @@ def _compiled(task: Task) -> _Compiled:
     world = World(task.graph)
     nodes, edges = to_wire(task.graph)
     subjects, targets = goal_roles(task.goal, task.graph)
-    c = _Compiled(world, StateRenderer(world), tuple(nodes), tuple(edges), subjects, targets)
+    c = _Compiled(world, StateRenderer(world), tuple(nodes), tuple(edges), subjects, targets,
+                  ground(task.goal, world))
     if len(_MEMO) >= _MEMO_LIMIT:
         _MEMO.clear()
     _MEMO[task.id] = (task.graph, task.goal, c)
@@ -275,12 +277,11 @@ def _finish(task: Task, agent: Agent, comp: _Compiled, mode: Mode, seed: int, bu
         final, nodes, edges = task.graph, comp.nodes0, comp.edges0
     else:
         final, nodes, edges = comp.renderer.render(state)
-    scores = score_final(task, final)
+    scores = score_state(task, comp.goal, state, final)
     empty_selection = task.judge is not None and task.judge.kind is JudgeKind.MOVE_ALL and not task.judge.objects
     strict_any = scores.strict.success
     if not strict_any and not empty_selection:
-        goal = ground(task.goal, world)
-        strict_any = any(goal.satisfied(s) for s in visited)
+        strict_any = any(comp.goal.satisfied(s) for s in visited)
     if task.judge is None:
         official_any = strict_any
     elif scores.official.success:
