@@ -36,6 +36,11 @@ def _small(g: SceneGraph) -> list[str]:
     return [n.id for n in g.nodes if n.category in SMALL and n.affordances.movable]
 
 
+def _storable(g: SceneGraph) -> list[str]:
+    """Small movable objects that go into drawers and lid boxes (cubes, mugs, items, books)."""
+    return [x for x in _small(g) if g.node(x).category in ("cube", "mug", "item", "book")]
+
+
 def _of(g: SceneGraph, cats: tuple[str, ...]) -> list[str]:
     return [n.id for n in g.nodes if n.category in cats]
 
@@ -120,7 +125,7 @@ def place_in(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
 
 
 def place_on(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
-    xs = [x for x in _small(g) if g.node(x).category in ("cube", "mug", "item", "book")]
+    xs = _storable(g)
     ys = [y for y in _of(g, ("box", "lid_box", "book"))]
     pairs = [(x, y) for x in xs for y in ys if x != y and _located(g, x) != ("on", y)]
     if not pairs:
@@ -276,7 +281,7 @@ def nested(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
 
 def lid_store(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
     lids = _of(g, ("lid_box",))
-    xs = [x for x in _small(g) if g.node(x).category in ("cube", "mug", "item", "book")]
+    xs = _storable(g)
     if not lids or not xs:
         return None
     lb, x = rng.choice(lids), rng.choice(xs)
@@ -288,7 +293,7 @@ def lid_store(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
 
 def drawer_store(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
     drawers = _of(g, ("drawer",))
-    xs = [x for x in _small(g) if g.node(x).category in ("cube", "mug", "item", "book")]
+    xs = _storable(g)
     if not drawers or not xs:
         return None
     d, x = rng.choice(drawers), rng.choice(xs)
@@ -301,7 +306,7 @@ def drawer_store(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None
 
 def drawer_distinct(g: SceneGraph, rng: random.Random, n: int) -> FamilyTask | None:
     drawers = _of(g, ("drawer",))
-    xs = [x for x in _small(g) if g.node(x).category in ("cube", "mug", "item", "book")]
+    xs = _storable(g)
     if len(drawers) < 2 or len(xs) < 2:
         return None
     k = min(len(drawers), len(xs), 3)
