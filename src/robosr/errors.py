@@ -88,3 +88,12 @@ class DataError(RobosrError):
 
 class BackendError(RobosrError):
     """An external backend (LLM endpoint, planner engine, simulator) failed."""
+
+
+class InfrastructureError(BackendError):
+    """The machinery failed (endpoint down after retries, transport lost, a simulator that stops
+    publishing): the turn is not the agent's and the episode is left unfinished, to be resumed."""
+
+
+class EndpointConfigError(ConfigError):
+    """An endpoint rejected the request itself (HTTP 400/401/403/404): the run stops at once."""
