@@ -17,7 +17,9 @@ from enum import StrEnum
 from robosr.errors import SceneGraphError
 from robosr.schema.graph import CLOSED, OPEN, Edge, Node, SceneGraph
 from robosr.schema.vocab import DEFAULT_RELATIONS, HAND, TABLE, RelationKind
+from robosr.world import gsr
 from robosr.world.commands import Command, Prep, Verb, format_command
+from robosr.world.profiles import Profile, profile_of
 
 ON, IN, OUT = 0, 1, 2
 REL_NAMES = ("on", "in", "out")
@@ -104,6 +106,8 @@ class Note(StrEnum):
     """Something a valid command did that the command text did not say."""
 
     OVERFLOW_TO_TABLE = "overflow_to_table"  # container full: the simulator drops it on the table
+    NO_EFFECT = "no_effect"  # gsr: accepted, nothing moved, no completion signal (a silent refusal)
+    NO_COMPLETION = "no_completion"  # gsr: accepted, the state changed, but completion is never signalled
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,6 +169,7 @@ class World:
         "base",
         "can_contain",
         "capacity",
+        "category",
         "closable_target",
         "container_ids",
         "cube_or_mug_name",
@@ -179,10 +184,12 @@ class World:
         "names",
         "nodes",
         "openable",
+        "profile",
         "table",
     )
 
-    def __init__(self, graph: SceneGraph) -> None:
+    def __init__(self, graph: SceneGraph, profile: Profile | str = Profile.ROBOSR) -> None:
+        self.profile = profile_of(profile)
         self.base = graph
         self.nodes = graph.nodes
         self.names = tuple(n.id for n in graph.nodes)
@@ -193,6 +200,7 @@ class World:
         self.table = self.index.get(TABLE, -1)
         self.hand = n
         self.movable = tuple(nd.affordances.movable for nd in graph.nodes)
+        self.category = tuple(nd.category for nd in graph.nodes)
         self.is_cube = tuple(nd.category == "cube" for nd in graph.nodes)
         self.cube_or_mug_name = tuple("cube" in nd.id or "mug" in nd.id for nd in graph.nodes)
         self.is_container = tuple(nd.category in ("box", "lid_box", "drawer") for nd in graph.nodes)
@@ -253,7 +261,7 @@ class World:
     def resolve(self, cmd: Command, *, lenient: bool = False) -> Action | Outcome:
         """An :class:`Action`, or a refusing :class:`Outcome` (rule 1) for unknown names."""
         x = self.resolve_name(cmd.obj, lenient=lenient)
-        if x is None:
+        if x is None or (x == self.table and self.profile is Profile.GSR):
             return Outcome(False, self.initial, Reason.UNKNOWN_OBJECT, (("x", cmd.obj),))
         if cmd.verb is Verb.OPEN:
             return Action(OPEN_V, x)
@@ -312,6 +320,8 @@ class World:
     # -- the rules -----------------------------------------------------------------
     def apply(self, state: State, action: Action) -> Outcome:
         if action.verb == MOVE:
+            if self.profile is Profile.GSR:
+                return gsr.move(self, state, action.x, action.y, action.rel)
             return self.move(state, action.x, action.y, action.rel)
         return self.toggle(state, action.x, action.verb == OPEN_V)
 
@@ -452,8 +462,8 @@ class World:
     def state_of(self, graph: SceneGraph) -> State:
         """The state of ``graph`` over this world's objects (same node ids required)."""
         if tuple(n.id for n in graph.nodes) == self.names:
-            return World(graph).initial
-        other = World(graph)
+            return World(graph, self.profile).initial
+        other = World(graph, self.profile)
         if set(other.names) != set(self.names):
             missing = sorted(set(self.names) ^ set(other.names))
             raise SceneGraphError(f"graph has different objects than this world: {missing}")
@@ -484,13 +494,18 @@ class GraphOutcome:
     note: Note | None = None
 
 
-def apply_command(graph: SceneGraph, command: Command | str, *, lenient: bool = False) -> GraphOutcome:
+def apply_command(graph: SceneGraph, command: Command | str, *, lenient: bool = False,
+                  profile: Profile | str = Profile.ROBOSR) -> GraphOutcome:
     """Pure graph-level step: parse (if text), resolve, apply.  Parse errors raise
-    :class:`~robosr.errors.CommandParseError`; refused commands come back as outcomes."""
+    :class:`~robosr.errors.CommandParseError`; refused commands come back as outcomes.
+    Under ``profile="gsr"`` text is read by the benchmark's validator."""
     from robosr.world.commands import parse_command
 
-    cmd = parse_command(command) if isinstance(command, str) else command
-    world = World(graph)
+    world = World(graph, profile)
+    if isinstance(command, str):
+        cmd = gsr.parse_validator_command(command) if world.profile is Profile.GSR else parse_command(command)
+    else:
+        cmd = command
     act = world.resolve(cmd, lenient=lenient)
     if isinstance(act, Outcome):
         return GraphOutcome(False, graph, act.reason, act.message)
