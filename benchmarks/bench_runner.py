@@ -94,12 +94,15 @@ def overhead(tasks: list[Task], mode: str, repeat: int, agent: Any = None) -> di
     """Runner cost excluding the agent's own time, from ``repeat`` cold passes (memo cleared): per-task setup
     (World, renderer, goal roles: timed on its own first), the step loop per agent turn, final scoring per
     episode; the best pass of each figure and the median all-in figure.  Default agent: the scripted one."""
-    from robosr.bench import runner
+    from robosr.bench.records import Mode
+    from robosr.bench.runner import resolve_profile
+    from robosr.bench.symbolic import compiled
 
+    prof = resolve_profile(Mode(mode), None)
     if agent is None:
         plans = {}
         for t in tasks:
-            w = World(t.graph)
+            w = World(t.graph, prof)
             plans[t.id] = plan(w, ground(t.goal, w)).texts
         agent = ScriptedAgent(plans)
     agent = CpuTimed(agent)
@@ -109,7 +112,7 @@ def overhead(tasks: list[Task], mode: str, repeat: int, agent: Any = None) -> di
         agent.cpu = 0.0
         c0, t0 = time.process_time(), time.perf_counter()
         for t in tasks:
-            runner._compiled(t)  # the per-task setup run_episode would do first (memoised for the episodes)
+            compiled(t, prof)  # the per-task setup run_episode would do first (memoised for the episodes)
         setup, cpu_s = time.perf_counter() - t0, time.process_time() - c0
         episode = agent_s = scoring = to_json = 0.0
         turns = 0

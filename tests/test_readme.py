@@ -41,7 +41,7 @@ def test_readme_main_command_exists(capsys: pytest.CaptureFixture[str], tmp_path
 
     assert main([*main_cmd[1:], "--out", str(tmp_path / "run")]) == 0
     out = capsys.readouterr().out
-    assert "| interpreter | reference |" in out  # the paper-style table
+    assert "| interpreter | reference (gsr) |" in out  # the paper-style table
     summary = json.loads((tmp_path / "run" / "summary.json").read_text(encoding="utf-8"))
     assert summary["overall"]["n"] == 9 and summary["overall"]["task_progress"] >= 0.95
 

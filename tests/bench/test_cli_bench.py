@@ -18,7 +18,7 @@ def test_bench_gsr_planner_on_the_sample(tmp_path: Path, capsys: pytest.CaptureF
     s = json.loads((out / "summary.json").read_text())
     assert s["overall"]["task_progress"] == 1.0 and s["overall"]["n"] == 9
     printed = capsys.readouterr().out
-    assert "| planner † | reference | 1.00" in printed
+    assert "| planner † | reference (gsr) | 1.00" in printed
     # a second invocation resumes: nothing is redone
     before = (out / "episodes.jsonl").read_text()
     assert main(["bench", "gsr", "--agent", "planner", "--out", str(out), "--no-plots"]) == 0

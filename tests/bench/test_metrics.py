@@ -66,7 +66,7 @@ def test_goal_error_and_planning_error() -> None:
     assert episode_class(rec((OK,) * 14, EndReason.STEP_LIMIT)) is EpisodeClass.GOAL_ERROR
     pe = rec((OK, step(StepStatus.REFUSED, Reason.SOURCE_CLOSED)), EndReason.INVALID_COMMAND)
     assert episode_class(pe) is EpisodeClass.PLANNING_ERROR
-    rep = rec((OK, OK, step(StepStatus.REPETITION)), EndReason.REPETITION)
+    rep = rec((OK, OK, step(StepStatus.REPEATED)), EndReason.REPETITION)
     assert episode_class(rep) is EpisodeClass.PLANNING_ERROR and failure_category(rep) is Failure.PLANNING
 
 

@@ -89,7 +89,7 @@ def test_compare_and_plots(tmp_path: Path) -> None:
         assert (tmp_path / "p" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = compare([tmp_path / "p", tmp_path / "r"])
     rows = [ln for ln in text.splitlines() if ln.startswith("| p |") or ln.startswith("| r |")]
-    assert rows[0].startswith(f"| p | planner {PRIVILEGED_MARK} | reference | 1.00") and rows[1].startswith("| r | random |")
+    assert rows[0].startswith(f"| p | planner {PRIVILEGED_MARK} | reference (gsr) | 1.00") and rows[1].startswith("| r | random |")
     assert len(rows) == 6  # TP, strict TP and failure tables
     with pytest.raises(SchemaError, match="no benchmark summary"):
         load_summary(tmp_path / "missing")
@@ -100,7 +100,7 @@ def test_markdown_table_marks_missing_cells() -> None:
          "cells": {"SOD/simple": {"task_progress": 0.5}},
          "overall": {"task_progress": 0.5, "success_rate": 0.0, "n": 2}}
     row = markdown_table([s]).splitlines()[2]
-    assert row.startswith("| a | reference | 0.50 | – |") and row.endswith("| 0.50 | 0.00 | 2 |")
+    assert row.startswith("| a | reference (robosr) | 0.50 | – |") and row.endswith("| 0.50 | 0.00 | 2 |")
 
 
 def test_an_agent_that_cannot_be_built_fails_fast_with_workers(tmp_path: Path) -> None:

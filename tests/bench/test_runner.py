@@ -9,7 +9,9 @@ from robosr.bench.records import EndReason, Mode, StepStatus
 from robosr.bench.runner import DEFAULT_MAX_STEPS, goal_roles, reply_is_end, run_episode
 from robosr.errors import ConfigError
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
-from robosr.world.model import Reason
+from robosr.world import gsr
+from robosr.world.commands import parse_command
+from robosr.world.model import Outcome, Reason, World
 from tests.bench.tiny import Scripted, tiny_task
 from tests.corpus import CORPUS
 
@@ -55,10 +57,25 @@ def test_every_corpus_invalid_plan_ends_with_the_corpus_reason() -> None:
     for ct in CORPUS.values():
         for bad in ct.invalid:
             task = tiny_task(f"c-{ct.name}", nodes=ct.nodes, edges=ct.edges, goal=ct.goal)
+            # the corpus states robosr's reasons; the reference protocol runs GSR-bench's rules (gsr profile),
+            # which order some checks differently or accept the command (documented divergence classes)
+            world = World(task.graph, "gsr")
+            if any(gsr.reply_command(f"Action: {c}") is None for c in bad.commands):
+                continue  # a form GSR-bench's reply parser does not read (e.g. 'upon')
+            state, expect = world.initial, None
+            for c in bad.commands:
+                act = world.resolve(parse_command(c))
+                out = act if isinstance(act, Outcome) else world.apply(state, act)
+                if not out.ok:
+                    expect = out.reason
+                    break
+                state = out.state
+            if expect is None:
+                continue
             rec = run_episode(task, Scripted([f"Action: {c}" for c in bad.commands]), max_steps=50)
             last = rec.steps[-1]
             assert rec.end_reason is EndReason.INVALID_COMMAND and last.status is StepStatus.REFUSED
-            assert last.reason is bad.reason, (ct.name, bad)
+            assert last.reason is expect, (ct.name, bad)
             assert len(rec.steps) == len(bad.commands) and rec.executed == len(bad.commands) - 1
             assert last.message.startswith(f"rule {bad.reason.rule}:") or bad.reason.rule is None
             checked += 1
@@ -80,12 +97,17 @@ def test_unparseable_reply_ends_reference_but_not_feedback() -> None:
     assert agent.seen[1].feedback and "Action:" in agent.seen[1].feedback and agent.seen[1].previous_ok is False
 
 
-def test_reference_aba_repetition_is_refused_and_ends_the_episode() -> None:
+def test_reference_aba_repetition_is_skipped_and_the_episode_goes_on() -> None:
+    # GSR-bench's guard: A-B-A is not executed, the agent is told so (no graph), the episode goes on
     replies = ["Action: move red_cube1 in red_box", "Action: move red_cube1 in blue_box",
-               "Action: move red_cube1 in red_box"]
-    rec = run_episode(tiny_task(), Scripted(replies))
-    assert rec.end_reason is EndReason.REPETITION and rec.steps[-1].status is StepStatus.REPETITION
-    assert rec.executed == 2
+               "Action: move red_cube1 in red_box", "Action: move red_cube1 in red_box", "Action: END"]
+    agent = Scripted(replies)
+    rec = run_episode(tiny_task(), agent)
+    assert [s.status for s in rec.steps] == [StepStatus.EXECUTED, StepStatus.EXECUTED, StepStatus.REPEATED,
+                                             StepStatus.EXECUTED, StepStatus.END]
+    assert "is the same as the one before last" in rec.steps[2].message
+    assert agent.seen[3].previous_status == "repeated"
+    assert rec.executed == 3 and "red_cube1(in)red_box" in rec.final_edges
 
 
 def test_feedback_aba_is_refused_only_when_it_loops_back_to_the_same_state() -> None:
@@ -99,7 +121,7 @@ def test_feedback_aba_is_refused_only_when_it_loops_back_to_the_same_state() -> 
                "Action: move red_cube1 in red_box", "Action: move red_cube2 in red_box", "END"]
     agent = Scripted(replies)
     rec = run_episode(tiny_task(), agent, mode="feedback")
-    assert rec.steps[2].status is StepStatus.REPETITION and "A-B-A" in agent.seen[3].feedback
+    assert rec.steps[2].status is StepStatus.REPEATED and "A-B-A" in agent.seen[3].feedback
     assert rec.end_reason is EndReason.AGENT_END and rec.executed == 3
 
 

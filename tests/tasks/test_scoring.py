@@ -48,7 +48,7 @@ EMPTY = gsr_task(["table", "red_box", *cabinet("open"), "milk", "red_cube1"],
 def test_flaw_empty_selection_is_success() -> None:
     assert EMPTY.judge is not None and EMPTY.judge.objects == ()
     s = score_final(EMPTY, EMPTY.graph)
-    assert (s.official.progress, s.official.success) == (1.0, True)  # 0/0 counts as success
+    assert (s.official.progress, s.official.success) == (None, True)  # 0/0: a success, progress undefined
     assert (s.strict.progress, s.strict.success) == (0.0, False)
     assert "empty selection" in s.official.detail and s.strict.detail == "empty selection"
 
@@ -85,8 +85,8 @@ DISTINCT = gsr_task(["table", *cabinet(), "milk", "popcorn", "yellow_book", "ket
         ({"milk": f"in {LOW}", "popcorn": f"in {MID}", "yellow_book": f"in {HIGH}"}, 3.0, True),
         ({"milk": f"in {LOW}", "popcorn": f"in {LOW}", "yellow_book": f"in {MID}"}, 1.5, False),  # 0.5 + 1
         ({"milk": f"in {LOW}", "popcorn": f"in {LOW}", "yellow_book": f"in {LOW}"}, 0.8, False),  # all share
-        ({"milk": f"in {LOW}", "ketchup": f"in {LOW}", "popcorn": f"in {MID}", "yellow_book": f"in {HIGH}"}, 2.0,
-         False),  # another object zeroes its drawer
+        ({"milk": f"in {LOW}", "ketchup": f"in {LOW}", "popcorn": f"in {MID}", "yellow_book": f"in {HIGH}"}, 0.0,
+         False),  # J2: one unrelated object in any drawer zeroes the whole score
         ({"milk": f"in {LOW}", "popcorn": f"in {LOW}", "yellow_book": f"in {LOW}", "ketchup": f"in {LOW}"}, 0.0,
          False),
         ({"milk": f"in {LOW}"}, 1.0, False),
@@ -98,7 +98,7 @@ def test_distinct_drawer_points(moves: dict[str, str], points: float, strict_ok:
     assert s.official.progress == pytest.approx(points / 3)
     assert s.official.success is (points == 3.0)
     assert s.strict.success is strict_ok
-    assert s.official.detail == f"{points:g}/3 drawer points"
+    assert s.official.detail.startswith(f"{points:g}/3 drawer points")
 
 
 def test_distinct_drawer_on_a_drawer_is_in_it_officially_only() -> None:

@@ -31,6 +31,9 @@ class Observation:
     previous_ok: bool | None = None
     feedback: str | None = None  # refusal message (feedback/perturb modes)
     history: tuple[str, ...] = ()  # executed commands, in order
+    # what happened to the previous command: executed | refused | unparseable | repeated | no_effect | timeout
+    previous_status: str | None = None
+    profile: str = "gsr"  # semantics profile of the environment (robosr.world.profiles)
 
 
 @runtime_checkable
@@ -39,7 +42,9 @@ class Agent(Protocol):
     privileged: bool
 
     def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None) -> None:
-        """Start an episode; ``task`` is given only to privileged agents."""
+        """Start an episode; ``task`` is given only to privileged agents.  Agents whose ``reset``
+        also takes a ``profile`` keyword are told the environment's semantics profile (``gsr`` or
+        ``robosr``) so that their own predictions match what they will observe."""
 
     def act(self, obs: Observation) -> str:
         """Reply text containing one command (``Action: ...``) or ``END``."""

@@ -46,7 +46,7 @@ from collections.abc import Iterable, Sequence
 from enum import StrEnum
 from typing import Any
 
-from robosr.bench.records import EndReason, EpisodeRecord, StepRecord, StepStatus
+from robosr.bench.records import EndReason, EpisodeRecord, Mode, StepRecord, StepStatus
 from robosr.tasks.task import LEVELS, SUITES
 
 
@@ -67,11 +67,20 @@ class Failure(StrEnum):
     BUDGET = "budget"
 
 
-_REFUSED = (StepStatus.REFUSED, StepStatus.REPETITION)
+_REFUSED = (StepStatus.REFUSED, StepStatus.REPEATED)
+
+
+def _refused(r: EpisodeRecord, s: StepRecord) -> bool:
+    """A refused command: a precondition refusal, or a refused repetition where that is a refusal
+    (robosr's modes, and v1 reference runs whose guard ended the episode; GSR-bench's own guard in
+    reference mode only skips the command)."""
+    if s.status is StepStatus.REFUSED:
+        return True
+    return s.status is StepStatus.REPEATED and (r.mode is not Mode.REFERENCE or r.end_reason is EndReason.REPETITION)
 
 
 def ended_on_invalid(r: EpisodeRecord) -> bool:
-    return bool(r.steps) and r.steps[-1].status in _REFUSED
+    return bool(r.steps) and _refused(r, r.steps[-1])
 
 
 def episode_class(r: EpisodeRecord, *, strict: bool = False) -> EpisodeClass:
@@ -115,7 +124,7 @@ def failure_category(r: EpisodeRecord) -> Failure | None:
         return Failure.AGENT_ERROR
     if wrong_objects(r) or r.end_reason is EndReason.AGENT_END:
         return Failure.GOAL_UNDERSTANDING
-    bad = [s for s in r.steps if s.status in _REFUSED or s.status is StepStatus.UNPARSEABLE]
+    bad = [s for s in r.steps if _refused(r, s) or s.status is StepStatus.UNPARSEABLE]
     if bad:
         return Failure.FORMAT if bad[-1].status is StepStatus.UNPARSEABLE else refusal_category(bad[-1])
     return Failure.BUDGET
@@ -124,7 +133,7 @@ def failure_category(r: EpisodeRecord) -> Failure | None:
 def refusal_counts(r: EpisodeRecord) -> dict[Failure, int]:
     out: dict[Failure, int] = {}
     for s in r.steps:
-        if s.status in _REFUSED:
+        if _refused(r, s):
             k = refusal_category(s)
             out[k] = out.get(k, 0) + 1
     return out
@@ -134,9 +143,18 @@ def _mean(xs: Sequence[float]) -> float:
     return sum(xs) / len(xs) if xs else 0.0
 
 
+def official_task_progress(records: Iterable[EpisodeRecord]) -> float:
+    """TP as GSR-bench's analysis computes it: each episode's progress as a percentage rounded to one
+    decimal, averaged over the episodes whose progress is defined (a 0-of-0 episode is left out)."""
+    pcts = [round(100.0 * r.official_progress, 1) for r in records if r.official_progress is not None]
+    return sum(pcts) / len(pcts) / 100.0 if pcts else 0.0
+
+
 def aggregate(records: Iterable[EpisodeRecord]) -> dict[str, Any]:
-    """TP, success, classes, failures and refusals over a group of episodes."""
-    rs = list(records)
+    """TP, success, classes, failures and refusals over a group of finished episodes; episodes the
+    machinery failed (``infrastructure``) are counted apart and never scored as the agent's."""
+    every = list(records)
+    rs = [r for r in every if r.finished]
     n = len(rs)
     classes = {c.value: 0 for c in EpisodeClass}
     strict_classes = {c.value: 0 for c in EpisodeClass}
@@ -152,7 +170,12 @@ def aggregate(records: Iterable[EpisodeRecord]) -> dict[str, Any]:
             refusals[k.value] += v
     return {
         "n": n,
-        "task_progress": _mean([r.official_progress for r in rs]),
+        "scored": sum(1 for r in rs if r.official_progress is not None),
+        "undefined_progress": sum(1 for r in rs if r.official_progress is None),
+        "infrastructure": len(every) - n,
+        "task_progress": official_task_progress(rs),
+        "task_progress_all": (official_task_progress(rs) * sum(1 for r in rs if r.official_progress is not None)
+                              / max(1, sum(1 for r in every if r.official_progress is not None or not r.finished))),
         "strict_task_progress": _mean([r.strict_progress for r in rs]),
         "success_rate": classes[EpisodeClass.TRUE_SUCCESS.value] / n if n else 0.0,
         "strict_success_rate": strict_classes[EpisodeClass.TRUE_SUCCESS.value] / n if n else 0.0,

@@ -26,9 +26,10 @@ from typing import TYPE_CHECKING, Any
 from robosr.agents.base import AGENTS, agent_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
-from robosr.bench.runner import DEFAULT_MAX_STEPS, run_episode, with_instructions
+from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile, run_episode, with_instructions
 from robosr.errors import ConfigError, SchemaError
 from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text
+from robosr.world.profiles import Profile
 
 if TYPE_CHECKING:
     from robosr.tasks.task import Task
@@ -42,14 +43,16 @@ RUN_FILE = "run.json"
 
 
 def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, max_steps: int,
-               perturb_probability: float, instructions: Mapping[int, str] | None) -> dict[str, Any]:
+               perturb_probability: float, instructions: Mapping[int, str] | None,
+               profile: Profile = Profile.GSR) -> dict[str, Any]:
     digest = None
     if instructions:
         blob = json.dumps({str(k): v for k, v in sorted(instructions.items())}, ensure_ascii=False)
         digest = hashlib.sha256(blob.encode()).hexdigest()[:16]
     return {"format": RUN_FORMAT, "version": RUN_VERSION, "agent": agent, "options": dict(options),
             "privileged": bool(AGENTS.get(agent).privileged), "mode": mode.value, "seed": seed,
-            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest}
+            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest,
+            "profile": profile.value}
 
 
 def _check_run_file(out: Path, config: dict[str, Any]) -> None:
@@ -59,6 +62,8 @@ def _check_run_file(out: Path, config: dict[str, Any]) -> None:
             old = json.loads(path.read_text(encoding="utf-8"))
         except json.JSONDecodeError as exc:
             raise SchemaError(f"{path} is not valid JSON: {exc}") from None
+        if isinstance(old, dict) and "profile" not in old:
+            old = {**old, "profile": Profile.ROBOSR.value}  # runs before profiles used robosr's rules
         if old != config:
             diff = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k))
             raise ConfigError(f"{out} holds a run with a different configuration (differs in {diff}); "
@@ -91,14 +96,15 @@ def load_episodes(path: Path) -> list[EpisodeRecord]:
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(agent: str, options: dict[str, Any], mode: str, seed: int, max_steps: int, p: float) -> None:
+def _init_worker(agent: str, options: dict[str, Any], mode: str, seed: int, max_steps: int, p: float,
+                 profile: str) -> None:
     # An initializer that raises makes the pool respawn workers forever: keep the error for _work instead.
     try:
         built = agent_config(agent, options).build()
     except Exception as exc:
         _WORKER.update(error=f"agent {agent!r} could not be built in a worker: {type(exc).__name__}: {exc}")
         return
-    _WORKER.update(agent=built, mode=mode, seed=seed, max_steps=max_steps, p=p, error=None)
+    _WORKER.update(agent=built, mode=mode, seed=seed, max_steps=max_steps, p=p, profile=profile, error=None)
 
 
 def _work(item: tuple[Task, str | None]) -> dict[str, Any]:
@@ -107,7 +113,7 @@ def _work(item: tuple[Task, str | None]) -> dict[str, Any]:
     if w.get("error"):
         raise ConfigError(w["error"])
     rec = run_episode(task, w["agent"], mode=w["mode"], seed=w["seed"], max_steps=w["max_steps"], instruction=shown,
-                      perturb_probability=w["p"])
+                      perturb_probability=w["p"], profile=w["profile"])
     return episode_to_json(rec)
 
 
@@ -125,6 +131,7 @@ def execute(
     perturb_probability: float = DEFAULT_PROBABILITY,
     on_episode: Callable[[EpisodeRecord], None] | None = None,
     plots: bool = False,
+    profile: Profile | str | None = None,
 ) -> dict[str, Any]:
     from robosr.bench.report import build_summary, write_reports
 
@@ -132,6 +139,7 @@ def execute(
         mode = Mode(mode)
     except ValueError:
         raise ConfigError(f"unknown mode {mode!r}; expected one of {[m.value for m in Mode]}") from None
+    prof = resolve_profile(mode, profile)
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
@@ -143,11 +151,13 @@ def execute(
     agent_options = dataclasses.asdict(cfg_obj)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions)
+    config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions, prof)
     _check_run_file(out, config)
     episodes_path = out / EPISODES
     wanted = set(ids)
-    done = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted}
+    # episodes the machinery failed (infrastructure) are re-run: the reference protocol keeps no
+    # history, so re-running from the start replays the same observations exactly
+    done = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted and r.finished}
     todo = [(t, s) for t, s in with_instructions(tasks, instructions) if (t.id, seed) not in done]
     for r in done.values():
         if on_episode is not None:
@@ -164,13 +174,14 @@ def execute(
         agent = cfg_obj.build()
         for task, shown in todo:
             rec = run_episode(task, agent, mode=mode, seed=seed, max_steps=budget, instruction=shown,
-                              perturb_probability=perturb_probability)
+                              perturb_probability=perturb_probability, profile=prof)
             finish(rec, episode_to_json(rec))
     elif todo:
         ctx = mp.get_context("spawn")
         chunk = max(1, len(todo) // (workers * 4))
         with ctx.Pool(min(workers, len(todo)), initializer=_init_worker,
-                      initargs=(agent_name, agent_options, mode.value, seed, budget, perturb_probability)) as pool:
+                      initargs=(agent_name, agent_options, mode.value, seed, budget, perturb_probability,
+                                prof.value)) as pool:
             for doc in pool.imap(_work, todo, chunksize=chunk):
                 finish(episode_from_json(doc, "worker"), doc)
     wall = time.perf_counter() - t0

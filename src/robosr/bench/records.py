@@ -18,7 +18,8 @@ from robosr.schema.jsonio import _check_keys
 from robosr.world.model import Reason
 
 EPISODE_FORMAT = "robosr.episode"
-EPISODE_VERSION = 1
+EPISODE_VERSION = 2
+READABLE_EPISODE_VERSIONS = (1, 2)  # v1 (no profile, robosr semantics) is still read, for resume
 
 
 class Mode(StrEnum):
@@ -35,16 +36,29 @@ class EndReason(StrEnum):
     UNPARSEABLE = "unparseable"  # reference mode: no command could be read from the reply
     REPETITION = "repetition"  # reference mode: A-B-A repetition refused
     STEP_LIMIT = "step_limit"  # the step budget is spent
-    AGENT_ERROR = "agent_error"  # the agent raised (backend down, bug); the error text is recorded
+    AGENT_ERROR = "agent_error"  # the agent raised (a bug in it); the error text is recorded
+    INFRASTRUCTURE = "infrastructure"  # the machinery failed (endpoint, transport): unfinished, not scored
 
 
 class StepStatus(StrEnum):
+    """One agent turn's outcome: the environment taxonomy (:class:`robosr.bench.env.Outcome`) plus
+    the runner's own ``end`` (the agent stopped) and ``error`` (the agent or the machinery failed)."""
+
     EXECUTED = "executed"
-    REFUSED = "refused"  # a world-model rule refused the command (``reason`` says which)
-    REPETITION = "repetition"
+    REFUSED = "refused"  # a precondition refused the command (``reason`` says which)
+    REPEATED = "repeated"  # the repetition guard refused it (v1 called this "repetition")
     UNPARSEABLE = "unparseable"
+    NO_EFFECT = "no_effect"  # accepted, nothing moved, no completion signal
+    TIMEOUT = "timeout"  # accepted, the state may have changed, no completion signal
     END = "end"
     ERROR = "error"
+
+    @property
+    def accepted(self) -> bool:
+        return self in (StepStatus.EXECUTED, StepStatus.NO_EFFECT, StepStatus.TIMEOUT)
+
+
+_V1_STATUS = {"repetition": "repeated"}
 
 
 class PerturbKind(StrEnum):
@@ -93,7 +107,7 @@ class EpisodeRecord:
     end_reason: EndReason
     final_nodes: tuple[str, ...]
     final_edges: tuple[str, ...]
-    official_progress: float
+    official_progress: float | None  # None: the official judge's progress is undefined (0 of 0)
     official_success: bool
     strict_progress: float
     strict_success: bool
@@ -103,6 +117,8 @@ class EpisodeRecord:
     goal_targets: tuple[str, ...]  # where the goal places them
     moved: tuple[tuple[str, str, str], ...]  # (object, relation, parent) of objects whose location changed
     error: str | None = None
+    profile: str = "gsr"  # semantics profile of the environment (robosr.world.profiles)
+    parsed_goal: str | None = None  # the goal a goal-parsing agent read from the instruction
     seconds: float = 0.0  # whole episode, agent included
     agent_seconds: float = 0.0  # inside agent.reset/act
     scoring_seconds: float = 0.0  # final official + strict scoring and record assembly
@@ -114,6 +130,11 @@ class EpisodeRecord:
     @property
     def executed(self) -> int:
         return sum(1 for s in self.steps if s.status is StepStatus.EXECUTED)
+
+    @property
+    def finished(self) -> bool:
+        """False when the machinery failed: the episode is not the agent's and is re-run on resume."""
+        return self.end_reason is not EndReason.INFRASTRUCTURE
 
     @property
     def perturbations(self) -> tuple[Perturbation, ...]:
@@ -142,7 +163,8 @@ def episode_to_json(r: EpisodeRecord) -> dict[str, Any]:
         "strict_progress": r.strict_progress, "strict_success": r.strict_success,
         "official_met_any_step": r.official_met_any_step, "strict_met_any_step": r.strict_met_any_step,
         "goal_subjects": list(r.goal_subjects), "goal_targets": list(r.goal_targets),
-        "moved": [list(m) for m in r.moved], "error": r.error, "seconds": r.seconds,
+        "moved": [list(m) for m in r.moved], "error": r.error, "profile": r.profile,
+        "parsed_goal": r.parsed_goal, "seconds": r.seconds,
         "agent_seconds": r.agent_seconds, "scoring_seconds": r.scoring_seconds,
     }
 
@@ -173,6 +195,10 @@ def _enum(enum: type[StrEnum], value: Any, path: str) -> Any:
         raise SchemaError(f"unknown value {value!r}; expected one of {[e.value for e in enum]}", path=path) from None
 
 
+def _float_or_none(v: Any) -> float | None:
+    return None if v is None else float(v)
+
+
 _STEP_KEYS = {"index", "nodes", "edges", "reply", "command", "status", "reason", "message", "perturbation"}
 
 
@@ -188,7 +214,7 @@ def step_from_json(doc: Any, path: str) -> StepRecord:
     return StepRecord(
         index=_typed(d, "index", int, path), nodes=_strings(d, "nodes", path), edges=_strings(d, "edges", path),
         reply=_typed(d, "reply", str, path), command=_typed(d, "command", str, path, nullable=True),
-        status=_enum(StepStatus, d["status"], f"{path}.status"),
+        status=_enum(StepStatus, _V1_STATUS.get(d["status"], d["status"]), f"{path}.status"),
         reason=None if reason is None else _enum(Reason, reason, f"{path}.reason"),
         message=_typed(d, "message", str, path), perturbation=perturbation,
     )
@@ -200,15 +226,18 @@ _EPISODE_KEYS = {
     "official_success", "strict_progress", "strict_success", "official_met_any_step", "strict_met_any_step",
     "goal_subjects", "goal_targets", "moved", "error", "seconds", "agent_seconds", "scoring_seconds",
 }
+_EPISODE_KEYS_V2 = _EPISODE_KEYS | {"profile", "parsed_goal"}
 
 
 def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
-    d = _check_keys(doc, path, _EPISODE_KEYS)
+    version = doc.get("version") if isinstance(doc, dict) else None
+    if (version not in READABLE_EPISODE_VERSIONS or isinstance(version, bool)) and isinstance(doc, dict) \
+            and "version" in doc:
+        raise VersionError(f"unsupported episode version {version!r}; this robosr reads "
+                           f"{list(READABLE_EPISODE_VERSIONS)}", path=f"{path}.version")
+    d = _check_keys(doc, path, _EPISODE_KEYS_V2 if version == 2 else _EPISODE_KEYS)
     if d["format"] != EPISODE_FORMAT:
         raise SchemaError(f"expected format {EPISODE_FORMAT!r}, got {d['format']!r}", path=f"{path}.format")
-    if d["version"] != EPISODE_VERSION:
-        raise VersionError(f"unsupported episode version {d['version']!r}; this robosr reads {EPISODE_VERSION}",
-                           path=f"{path}.version")
     steps = d["steps"]
     if not isinstance(steps, list):
         raise SchemaError("expected a list", path=f"{path}.steps")
@@ -228,7 +257,7 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
         steps=tuple(step_from_json(s, f"{path}.steps[{i}]") for i, s in enumerate(steps)),
         end_reason=_enum(EndReason, d["end_reason"], f"{path}.end_reason"),
         final_nodes=_strings(d, "final_nodes", path), final_edges=_strings(d, "final_edges", path),
-        official_progress=float(_typed(d, "official_progress", num, path)),
+        official_progress=_float_or_none(_typed(d, "official_progress", num, path, nullable=version == 2)),
         official_success=_typed(d, "official_success", bool, path),
         strict_progress=float(_typed(d, "strict_progress", num, path)),
         strict_success=_typed(d, "strict_success", bool, path),
@@ -236,6 +265,8 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
         strict_met_any_step=_typed(d, "strict_met_any_step", bool, path),
         goal_subjects=_strings(d, "goal_subjects", path), goal_targets=_strings(d, "goal_targets", path),
         moved=tuple((m[0], m[1], m[2]) for m in moved), error=_typed(d, "error", str, path, nullable=True),
+        profile=_typed(d, "profile", str, path) if version == 2 else "robosr",
+        parsed_goal=_typed(d, "parsed_goal", str, path, nullable=True) if version == 2 else None,
         seconds=float(_typed(d, "seconds", num, path)), agent_seconds=float(_typed(d, "agent_seconds", num, path)),
         scoring_seconds=float(_typed(d, "scoring_seconds", num, path)),
     )

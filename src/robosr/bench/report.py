@@ -20,7 +20,8 @@ from robosr.fsio import atomic_write_json, atomic_write_text
 from robosr.tasks.task import LEVEL_TITLES, LEVELS, SUITES
 
 SUMMARY_FORMAT = "robosr.bench.summary"
-SUMMARY_VERSION = 1
+SUMMARY_VERSION = 2
+READABLE_SUMMARY_VERSIONS = (1, 2)  # v1: no profile (robosr semantics)
 PRIVILEGED_MARK = "†"
 
 
@@ -40,6 +41,7 @@ def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, w
         "label": run_label(config),
         "privileged": config["privileged"],
         "mode": config["mode"],
+        "profile": config.get("profile", "robosr"),
         "seed": config["seed"],
         "config": config,
         "cells": agg["cells"],
@@ -68,8 +70,10 @@ def load_summary(path: str | Path) -> dict[str, Any]:
         raise SchemaError(f"{p} is not valid JSON: {exc}") from None
     if not isinstance(doc, dict) or doc.get("format") != SUMMARY_FORMAT:
         raise SchemaError(f"{p} is not a robosr benchmark summary (format {SUMMARY_FORMAT!r})")
-    if doc.get("version") != SUMMARY_VERSION:
-        raise VersionError(f"{p}: unsupported summary version {doc.get('version')!r}")
+    if doc.get("version") not in READABLE_SUMMARY_VERSIONS:
+        raise VersionError(f"{p}: unsupported summary version {doc.get('version')!r}; this robosr reads "
+                           f"{list(READABLE_SUMMARY_VERSIONS)}")
+    doc.setdefault("profile", "robosr")
     return doc
 
 
@@ -81,7 +85,7 @@ def markdown_table(summaries: Sequence[dict[str, Any]], *, key: str = "task_prog
                    runs: Sequence[str] | None = None) -> str:
     """One row per summary; columns SOD/SAS/GCG x Easy/Medium/Difficult and overall (``runs``: a
     leading column naming each run, for comparisons)."""
-    head1 = ["Agent", "Mode"] + [f"{s} {LEVEL_TITLES[lv]}" for s in SUITES for lv in LEVELS] + ["TP", "SR", "n"]
+    head1 = ["Agent", "Mode (profile)"] + [f"{s} {LEVEL_TITLES[lv]}" for s in SUITES for lv in LEVELS] + ["TP", "SR", "n"]
     if key != "task_progress":
         head1[-3] = "strict TP"
     lead = ["Run"] if runs is not None else []
@@ -95,7 +99,7 @@ def markdown_table(summaries: Sequence[dict[str, Any]], *, key: str = "task_prog
         name = s.get("label", s["agent"]) + (f" {PRIVILEGED_MARK}" if s["privileged"] else "")
         cells = [_fmt(s["cells"][c][key]) if c in s["cells"] else "–" for c in CELL_ORDER]
         sr = "success_rate" if key == "task_progress" else "strict_success_rate"
-        row = [name, s["mode"]] + cells + [_fmt(s["overall"][key]), _fmt(s["overall"][sr]), str(s["overall"]["n"])]
+        row = [name, f"{s['mode']} ({s.get('profile', 'robosr')})"] + cells + [_fmt(s["overall"][key]), _fmt(s["overall"][sr]), str(s["overall"]["n"])]
         row += [_fmt(s["cells"][c][key]) if c in s["cells"] else "–" for c in extra]
         if runs is not None:
             row.insert(0, runs[i])

@@ -1,101 +1,80 @@
-"""Closed-loop episodes: observation -> agent reply -> command -> world rules -> next observation.
+"""Closed-loop episodes: observation -> agent reply -> command -> environment -> next observation.
+
+The runner drives an :class:`~robosr.bench.env.Environment` (by default the
+:class:`~robosr.bench.symbolic.SymbolicEnvironment`) and records one
+:class:`~robosr.bench.records.StepRecord` per agent turn with the one outcome
+taxonomy (executed / refused / unparseable / repeated / no_effect / timeout).
 
 Modes (:class:`~robosr.bench.records.Mode`):
 
-* ``reference`` — GSR-bench's protocol (FORMAT.md §4): the agent sees the
-  current graph and the previous executed action only (no history, no
-  feedback); the first unparseable reply or refused command ends the episode;
-  the budget counts executed commands (14 by default).
-* ``feedback`` — a refused or unreadable command is refused with the reason
-  message in ``obs.feedback`` and the agent continues; the budget counts
-  attempts (20 by default).
+* ``reference`` — GSR-bench's protocol exactly (FORMAT.md §4), always under the
+  ``gsr`` profile: the agent sees the current graph and what happened to its
+  previous command, no history; the reply goes through the benchmark's reply
+  parser (:func:`robosr.world.gsr.reply_command`) — no matching piece ends the
+  episode, and so does the first command the validator refuses; a command
+  equal to the one before last (A-B-A) or a 6th identical one in a row is not
+  executed and does **not** end the episode (the guard resets after firing);
+  ``no_effect``/``timeout`` commands are reported as timed out and the episode
+  goes on; the budget is 14 agent turns (repetitions and timeouts count).
+* ``feedback`` — robosr's lenient reading of the reply; a refused or unreadable
+  command is reported with the reason in ``obs.feedback`` and the agent
+  continues; the budget counts attempts (20 by default).
 * ``perturb`` — feedback semantics, plus a seeded displacement by the
   environment before each turn but the first (:mod:`robosr.bench.perturb`);
-  the budget counts attempts (28 by default, room to repair perturbations).
+  the budget counts attempts (28 by default).
 
-Reading a reply.  The reply ends the episode (``END``) when the first line that
-carries an ``Action:`` payload says ``END`` or, with no ``Action:`` line, the
-first non-empty line is ``END``; otherwise the command is
-:func:`~robosr.world.commands.extract_command` (first parseable ``Action:``
-line, else first parseable line).  Names must match the scene exactly.
+Feedback and perturb modes run under ``profile`` ``robosr`` (default) or
+``gsr``; the profile is told to the agent at ``reset`` and recorded.
 
-Repetition (A-B-A).  A valid command whose canonical form equals the executed
-command two steps back, while the previous executed command differs, is
-refused.  In ``reference`` mode that is the whole rule (GSR-bench's) and ends
-the episode.  In ``feedback``/``perturb`` mode it is refused only when, in
-addition, the state equals the state in which that command was issued two
-steps back and no perturbation happened since (the agent's own B undid A, so A
-again is a loop); re-doing an action after the environment undid it is
-legitimate.  Invalid commands are reported as invalid, not as repetitions.
+Repetition in feedback/perturb modes: a valid command whose canonical form
+equals the executed command two steps back, while the previous one differs,
+is refused only when the state also equals the state in which it was issued
+two steps back and no perturbation happened since (the agent's own B undid
+A); re-doing an action after the environment undid it is legitimate.
 
-Per task the runner compiles the World, a :class:`~robosr.bench.render.StateRenderer`
-and the goal's roles once (memoised per process, keyed by the task's identity;
-:func:`clear_cache` empties the memo); per step it only renders the observed
-state (graph + wire form, a few dictionary look-ups) and applies the rules.
+Failures of the machinery (:class:`~robosr.errors.InfrastructureError` from the
+agent's endpoint or the environment) end the episode as ``infrastructure``:
+unfinished, never scored as the agent's, re-run on resume.
+:class:`~robosr.errors.EndpointConfigError` stops the run.
 """
 
 from __future__ import annotations
 
+import inspect
 import re
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from robosr.agents.base import Agent, Observation
+from robosr.bench.env import Outcome as EnvOutcome
 from robosr.bench.perturb import DEFAULT_PROBABILITY, perturb
 from robosr.bench.records import EndReason, EpisodeRecord, Mode, Perturbation, StepRecord, StepStatus
-from robosr.bench.render import StateRenderer
-from robosr.errors import ConfigError
+from robosr.bench.symbolic import SymbolicEnvironment
+from robosr.bench.symbolic import clear_cache as _clear_compiled
+from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
 from robosr.schema.graph import SceneGraph
-from robosr.schema.wire import to_wire
 from robosr.tasks.gsr.judge import JudgeKind, official_score
 from robosr.tasks.scoring import score_state
+from robosr.world import gsr
 from robosr.world.commands import extract_command, parse_command
-from robosr.world.goals import AnyOf, Assignment, Goal, GroundGoal, Located, ground
-from robosr.world.model import Action, Outcome, State, World
+from robosr.world.goals import AnyOf, Assignment, Goal, Located
+from robosr.world.model import Action, Outcome, State
+from robosr.world.profiles import Profile, profile_of
 
 if TYPE_CHECKING:
     from robosr.tasks.task import Task
 
-_MEMO_LIMIT = 4096
-_MEMO: dict[str, tuple[SceneGraph, Goal, _Compiled]] = {}
-
-
-@dataclass(frozen=True, slots=True)
-class _Compiled:
-    world: World
-    renderer: StateRenderer
-    nodes0: tuple[str, ...]
-    edges0: tuple[str, ...]
-    subjects: tuple[str, ...]
-    targets: tuple[str, ...]
-    goal: GroundGoal
-
-
-def _compiled(task: Task) -> _Compiled:
-    hit = _MEMO.get(task.id)
-    if hit is not None and hit[0] is task.graph and hit[1] is task.goal:
-        return hit[2]
-    world = World(task.graph)
-    nodes, edges = to_wire(task.graph)
-    subjects, targets = goal_roles(task.goal, task.graph)
-    c = _Compiled(world, StateRenderer(world), tuple(nodes), tuple(edges), subjects, targets,
-                  ground(task.goal, world))
-    if len(_MEMO) >= _MEMO_LIMIT:
-        _MEMO.clear()
-    _MEMO[task.id] = (task.graph, task.goal, c)
-    return c
-
-
 def clear_cache() -> None:
     """Forget compiled tasks (benchmarks call it to measure cold episodes)."""
-    _MEMO.clear()
+    _clear_compiled()
 
 
 DEFAULT_MAX_STEPS = {Mode.REFERENCE: 14, Mode.FEEDBACK: 20, Mode.PERTURB: 28}
-UNREADABLE = "no command could be read from the reply; expected 'Action: <command>' or 'Action: END'"
+UNREADABLE = "no command could be read from the reply (expected one line 'Action: <command>', or END to stop)"
+GSR_UNREADABLE = "no piece of the reply matches GSR-bench's command forms (reference reply parser)"
+TIMED_OUT = "The action '{cmd}' timed out waiting for completion signal."
 
 _ACTION_PAYLOAD = re.compile(r"(?:^|\b)action\s*:\s*(.*)$", re.IGNORECASE)
 _END = re.compile(r"^[\s*`'\"]*end[\s*`'\".!]*$", re.IGNORECASE)
@@ -134,6 +113,14 @@ def goal_roles(goal: Goal, initial: SceneGraph) -> tuple[tuple[str, ...], tuple[
     return tuple(n for n in ids if n in subjects), tuple(n for n in ids if n in targets)
 
 
+def _accepts_profile(agent: Agent) -> bool:
+    try:
+        params = inspect.signature(agent.reset).parameters
+    except (TypeError, ValueError):
+        return False
+    return "profile" in params or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+
+
 def run_episode(
     task: Task,
     agent: Agent,
@@ -143,145 +130,240 @@ def run_episode(
     max_steps: int | None = None,
     instruction: str | None = None,
     perturb_probability: float = DEFAULT_PROBABILITY,
+    profile: Profile | str | None = None,
 ) -> EpisodeRecord:
-    """Run one episode; ``max_steps`` defaults to :data:`DEFAULT_MAX_STEPS` of the mode."""
+    """Run one episode; ``max_steps`` defaults to :data:`DEFAULT_MAX_STEPS` of the mode, ``profile`` to
+    ``gsr`` in reference mode (the only profile it allows) and ``robosr`` otherwise."""
     try:
         mode = Mode(mode)
     except ValueError:
         raise ConfigError(f"unknown mode {mode!r}; expected one of {[m.value for m in Mode]}") from None
+    prof = resolve_profile(mode, profile)
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
     if budget < 1:
         raise ConfigError(f"max_steps must be >= 1, got {budget}")
     if not 0.0 <= perturb_probability <= 1.0:
         raise ConfigError(f"perturb probability must be in [0, 1], got {perturb_probability}")
     t_start = time.perf_counter()
-    comp = _compiled(task)
-    world = comp.world
-    render = comp.renderer.render
+    env = SymbolicEnvironment(prof)
+    env.reset(task)
     shown = task.instruction if instruction is None else instruction
-    reference = mode is Mode.REFERENCE
-    state = world.initial
-    graph, nodes, edges = task.graph, comp.nodes0, comp.edges0
-    graph_state = state
-    visited: list[State] = [state]
-    steps: list[StepRecord] = []
-    executed: list[str] = []  # as written by the agent
+    loop = _reference_loop if mode is Mode.REFERENCE else _robosr_loop
+    run = _Run(task, agent, env, mode, shown, budget, seed, perturb_probability)
+    try:
+        t = time.perf_counter()
+        priv = task if agent.privileged else None
+        if _accepts_profile(agent):
+            agent.reset(shown, task.graph, priv, profile=prof.value)  # type: ignore[call-arg]
+        else:
+            agent.reset(shown, task.graph, priv)
+        run.agent_seconds += time.perf_counter() - t
+    except EndpointConfigError:
+        raise
+    except InfrastructureError as exc:
+        run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.INFRASTRUCTURE
+    except Exception as exc:
+        run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.AGENT_ERROR
+    if run.end is None:
+        loop(run)
+    t_score = time.perf_counter()
+    return _finish(run, t_start, t_score)
+
+
+def resolve_profile(mode: Mode, profile: Profile | str | None) -> Profile:
+    """The profile an episode of ``mode`` runs under (reference mode is GSR-bench's: ``gsr`` only)."""
+    if mode is Mode.REFERENCE:
+        prof = profile_of(profile, Profile.GSR)
+        if prof is not Profile.GSR:
+            raise ConfigError("reference mode is GSR-bench's own protocol and runs under the 'gsr' profile; "
+                              "use --mode feedback or perturb for the 'robosr' profile")
+        return prof
+    return profile_of(profile, Profile.ROBOSR)
+
+
+class _Run:
+    """Mutable state of one episode (the loops below fill it in)."""
+
+    __slots__ = ("agent", "agent_seconds", "budget", "end", "env", "error", "mode", "p", "seed", "shown", "steps",
+                 "task", "visited")
+
+    def __init__(self, task: Task, agent: Agent, env: SymbolicEnvironment, mode: Mode, shown: str, budget: int,
+                 seed: int, p: float) -> None:
+        self.task, self.agent, self.env, self.mode, self.shown = task, agent, env, mode, shown
+        self.budget, self.seed, self.p = budget, seed, p
+        self.steps: list[StepRecord] = []
+        assert env.state is not None
+        self.visited: list[State] = [env.state]
+        self.agent_seconds = 0.0
+        self.error: str | None = None
+        self.end: EndReason | None = None
+
+    def ask(self, obs: Observation, index: int, nodes: tuple[str, ...], edges: tuple[str, ...],
+            pert: Perturbation | None) -> str | None:
+        """The agent's reply, or ``None`` after recording why there is none (the episode ends)."""
+        t = time.perf_counter()
+        try:
+            reply = self.agent.act(obs)
+        except EndpointConfigError:
+            raise
+        except Exception as exc:
+            self.agent_seconds += time.perf_counter() - t
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.steps.append(StepRecord(index, nodes, edges, "", None, StepStatus.ERROR, message=self.error,
+                                         perturbation=pert))
+            self.end = EndReason.INFRASTRUCTURE if isinstance(exc, InfrastructureError) else EndReason.AGENT_ERROR
+            return None
+        self.agent_seconds += time.perf_counter() - t
+        if not isinstance(reply, str):
+            self.error = f"agent {self.agent.name!r} replied {type(reply).__name__}, expected str"
+            self.steps.append(StepRecord(index, nodes, edges, repr(reply), None, StepStatus.ERROR,
+                                         message=self.error, perturbation=pert))
+            self.end = EndReason.AGENT_ERROR
+            return None
+        return reply
+
+
+_STATUS = {EnvOutcome.EXECUTED: StepStatus.EXECUTED, EnvOutcome.NO_EFFECT: StepStatus.NO_EFFECT,
+           EnvOutcome.TIMEOUT: StepStatus.TIMEOUT, EnvOutcome.REFUSED: StepStatus.REFUSED,
+           EnvOutcome.UNPARSEABLE: StepStatus.UNPARSEABLE, EnvOutcome.REPEATED: StepStatus.REPEATED}
+REPEAT_RUN = 6  # the 6th identical command in a row is refused by GSR-bench's guard
+
+
+def _reference_loop(run: _Run) -> None:
+    """GSR-bench's reference protocol (see the module docstring)."""
+    env = run.env
+    guard: list[str] = []  # parsed commands since the guard last fired
+    prev: str | None = None
+    prev_status: str | None = None
+    executed: list[str] = []
+    turn = 0
+    while True:
+        if turn >= run.budget:
+            run.end = EndReason.STEP_LIMIT
+            return
+        graph, nodes, edges = env.view()
+        obs = Observation(run.task.id, run.shown, graph, len(executed), run.mode.value, prev,
+                          None if prev_status is None else prev_status == StepStatus.EXECUTED, None, (),
+                          prev_status, env.profile.value)
+        reply = run.ask(obs, turn, nodes, edges, None)
+        if reply is None:
+            return
+        turn += 1
+        text = gsr.reply_command(reply)
+        if text is None:
+            status = StepStatus.END if reply_is_end(reply) else StepStatus.UNPARSEABLE
+            run.steps.append(StepRecord(turn - 1, nodes, edges, reply, None, status,
+                                        message="" if status is StepStatus.END else GSR_UNREADABLE))
+            run.end = EndReason.AGENT_END if status is StepStatus.END else EndReason.UNPARSEABLE
+            return
+        if (len(guard) >= 2 and text == guard[-2] and text != guard[-1]) or (
+            len(guard) >= REPEAT_RUN - 1 and all(g == text for g in guard[-(REPEAT_RUN - 1):])
+        ):
+            why = "is the same as the one before last" if text != guard[-1] else "was repeated"
+            run.steps.append(StepRecord(turn - 1, nodes, edges, reply, text, StepStatus.REPEATED, None,
+                                        f"The action \"{{'query': '{text}'}}\" {why}."))
+            guard.clear()
+            prev, prev_status = text, StepStatus.REPEATED.value
+            continue
+        guard.append(text)
+        out = env.step(text)
+        status = _STATUS[out.status]
+        run.steps.append(StepRecord(turn - 1, nodes, edges, reply, text, status, out.reason, out.message))
+        if status is StepStatus.REFUSED or status is StepStatus.UNPARSEABLE:
+            run.end = EndReason.INVALID_COMMAND
+            return
+        assert env.state is not None
+        run.visited.append(env.state)
+        if status is StepStatus.EXECUTED:
+            executed.append(text)
+        prev, prev_status = text, status.value
+
+
+def _robosr_loop(run: _Run) -> None:
+    """Feedback and perturb modes (see the module docstring)."""
+    env, world, mode = run.env, run.env.world, run.mode
+    executed: list[str] = []
     canon: list[Action] = []  # resolved actions (= canonical commands), for the repetition rule
     before: list[State] = []  # state in which each executed command was issued
     issued_at: list[int] = []  # perturbations so far when each executed command was issued
     perturbations = 0
     prev_action: str | None = None
     prev_ok: bool | None = None
+    prev_status: str | None = None
     feedback: str | None = None
-    agent_seconds = 0.0
-    error: str | None = None
-    end: EndReason | None = None
     attempts = 0
-    try:
-        t = time.perf_counter()
-        agent.reset(shown, task.graph, task if agent.privileged else None)
-        agent_seconds += time.perf_counter() - t
-    except Exception as exc:
-        error, end = f"{type(exc).__name__}: {exc}", EndReason.AGENT_ERROR
-    while end is None:
-        if (len(executed) if reference else attempts) >= budget:
-            end = EndReason.STEP_LIMIT
-            break
+    while True:
+        if attempts >= run.budget:
+            run.end = EndReason.STEP_LIMIT
+            return
+        state = env.state
+        assert state is not None
         pert: Perturbation | None = None
         if mode is Mode.PERTURB and attempts > 0:
-            hit = perturb(world, state, seed=seed, task_id=task.id, turn=attempts, probability=perturb_probability)
+            hit = perturb(world, state, seed=run.seed, task_id=run.task.id, turn=attempts, probability=run.p)
             if hit is not None:
                 state, pert = hit
-                visited.append(state)
+                env.set_state(state)
+                run.visited.append(state)
                 perturbations += 1
-        if state is not graph_state:
-            graph, nodes, edges = render(state)
-            graph_state = state
-        obs = Observation(task.id, shown, graph, len(executed), mode.value, prev_action, prev_ok,
-                          None if reference else feedback, () if reference else tuple(executed))
-        t = time.perf_counter()
-        try:
-            reply = agent.act(obs)
-        except Exception as exc:
-            agent_seconds += time.perf_counter() - t
-            error = f"{type(exc).__name__}: {exc}"
-            steps.append(StepRecord(attempts, nodes, edges, "", None, StepStatus.ERROR,
-                                    message=error, perturbation=pert))
-            end = EndReason.AGENT_ERROR
-            break
-        agent_seconds += time.perf_counter() - t
-        if not isinstance(reply, str):
-            error = f"agent {agent.name!r} replied {type(reply).__name__}, expected str"
-            steps.append(StepRecord(attempts, nodes, edges, repr(reply), None, StepStatus.ERROR,
-                                    message=error, perturbation=pert))
-            end = EndReason.AGENT_ERROR
-            break
+        graph, nodes, edges = env.view()
+        obs = Observation(run.task.id, run.shown, graph, len(executed), mode.value, prev_action, prev_ok,
+                          feedback, tuple(executed), prev_status, env.profile.value)
+        reply = run.ask(obs, attempts, nodes, edges, pert)
+        if reply is None:
+            return
         attempts += 1
         if reply_is_end(reply):
-            steps.append(StepRecord(attempts - 1, nodes, edges, reply, None, StepStatus.END,
-                                    perturbation=pert))
-            end = EndReason.AGENT_END
-            break
+            run.steps.append(StepRecord(attempts - 1, nodes, edges, reply, None, StepStatus.END, perturbation=pert))
+            run.end = EndReason.AGENT_END
+            return
         text = extract_command(reply)
         if text is None:
-            steps.append(StepRecord(attempts - 1, nodes, edges, reply, None, StepStatus.UNPARSEABLE,
-                                    message=UNREADABLE, perturbation=pert))
-            if reference:
-                end = EndReason.UNPARSEABLE
-                break
-            prev_action, prev_ok, feedback = None, False, UNREADABLE
+            run.steps.append(StepRecord(attempts - 1, nodes, edges, reply, None, StepStatus.UNPARSEABLE,
+                                        message=UNREADABLE, perturbation=pert))
+            prev_action, prev_ok, prev_status, feedback = None, False, StepStatus.UNPARSEABLE.value, UNREADABLE
             continue
         act = world.resolve(parse_command(text))
-        out = act if isinstance(act, Outcome) else world.apply(state, act)
-        if not out.ok:
-            steps.append(StepRecord(attempts - 1, nodes, edges, reply, text, StepStatus.REFUSED,
-                                    out.reason, out.message, pert))
-            if reference:
-                end = EndReason.INVALID_COMMAND
-                break
-            prev_action, prev_ok, feedback = text, False, out.message
+        if isinstance(act, Outcome):
+            out = env.step_action(act, text)
+        else:
+            c = act
+            if len(canon) >= 2 and c == canon[-2] and canon[-1] != c and state == before[-2] \
+                    and issued_at[-2] == perturbations:
+                msg = (f"A-B-A repetition: {world.text(c)!r} repeats the command two steps back after "
+                       f"{world.text(canon[-1])!r}")
+                run.steps.append(StepRecord(attempts - 1, nodes, edges, reply, text, StepStatus.REPEATED,
+                                            None, msg, pert))
+                prev_action, prev_ok, prev_status, feedback = text, False, StepStatus.REPEATED.value, msg
+                continue
+            out = env.step_action(act, text)
+        status = _STATUS[out.status]
+        run.steps.append(StepRecord(attempts - 1, nodes, edges, reply, text, status, out.reason, out.message, pert))
+        if not status.accepted:
+            prev_action, prev_ok, prev_status, feedback = text, False, status.value, out.message
             continue
-        assert not isinstance(act, Outcome)
-        c = act
-        if len(canon) >= 2 and c == canon[-2] and canon[-1] != c and (
-            reference or (state == before[-2] and issued_at[-2] == perturbations)
-        ):
-            msg = (f"A-B-A repetition: {world.text(c)!r} repeats the command two steps back after "
-                   f"{world.text(canon[-1])!r}")
-            steps.append(StepRecord(attempts - 1, nodes, edges, reply, text, StepStatus.REPETITION,
-                                    None, msg, pert))
-            if reference:
-                end = EndReason.REPETITION
-                break
-            prev_action, prev_ok, feedback = text, False, msg
-            continue
-        steps.append(StepRecord(attempts - 1, nodes, edges, reply, text, StepStatus.EXECUTED,
-                                None, out.message, pert))
+        assert isinstance(act, Action) and env.state is not None
         before.append(state)
         issued_at.append(perturbations)
-        state = out.state
-        visited.append(state)
+        run.visited.append(env.state)
         executed.append(text)
-        canon.append(c)
-        prev_action, prev_ok, feedback = text, True, None
-    t_score = time.perf_counter()
-    return _finish(task, agent, comp, mode, seed, budget, shown, steps, end, state, visited, error,
-                   t_start, t_score, agent_seconds)
+        canon.append(act)
+        prev_action, prev_ok, prev_status = text, status is StepStatus.EXECUTED, status.value
+        feedback = None if status is StepStatus.EXECUTED else TIMED_OUT.format(cmd=text)
 
 
-def _finish(task: Task, agent: Agent, comp: _Compiled, mode: Mode, seed: int, budget: int, shown: str,
-            steps: list[StepRecord], end: EndReason, state: State, visited: list[State], error: str | None,
-            t_start: float, t_score: float, agent_seconds: float) -> EpisodeRecord:
+def _finish(run: _Run, t_start: float, t_score: float) -> EpisodeRecord:
+    task, agent, env = run.task, run.agent, run.env
+    comp = env.comp
     world = comp.world
-    if state == world.initial:
-        final, nodes, edges = task.graph, comp.nodes0, comp.edges0
-    else:
-        final, nodes, edges = comp.renderer.render(state)
+    state = env.state
+    assert state is not None and run.end is not None
+    final, nodes, edges = (task.graph, comp.nodes0, comp.edges0) if state == world.initial else env.view()
     scores = score_state(task, comp.goal, state, final)
     empty_selection = task.judge is not None and task.judge.kind is JudgeKind.MOVE_ALL and not task.judge.objects
     strict_any = scores.strict.success
     if not strict_any and not empty_selection:
-        strict_any = any(comp.goal.satisfied(s) for s in visited)
+        strict_any = any(comp.goal.satisfied(s) for s in run.visited)
     if task.judge is None:
         official_any = strict_any
     elif scores.official.success:
@@ -290,23 +372,27 @@ def _finish(task: Task, agent: Agent, comp: _Compiled, mode: Mode, seed: int, bu
         judge = task.judge
         official_any = any(
             official_score(judge, task.graph if s == world.initial else comp.renderer.render(s)[0]).success
-            for s in dict.fromkeys(visited)
+            for s in dict.fromkeys(run.visited)
         )
     moved = tuple(
         (world.names[i], e.relation, e.object)
         for i in range(world.n)
         if state.loc[i] != world.initial.loc[i] and (e := world.location_edge(state, i)) is not None
     )
+    subjects, targets = goal_roles(task.goal, task.graph)
+    parsed = getattr(agent, "parsed_goal", None)
     t_end = time.perf_counter()
     return EpisodeRecord(
         task_id=task.id, number=task.number, suite=task.suite, level=task.level, family=task.family,
-        agent=agent.name, privileged=bool(agent.privileged), mode=mode, seed=seed, max_steps=budget,
-        instruction=shown, steps=tuple(steps), end_reason=end, final_nodes=nodes, final_edges=edges,
-        official_progress=float(scores.official.progress), official_success=bool(scores.official.success),
-        strict_progress=float(scores.strict.progress), strict_success=bool(scores.strict.success),
+        agent=agent.name, privileged=bool(agent.privileged), mode=run.mode, seed=run.seed, max_steps=run.budget,
+        instruction=run.shown, steps=tuple(run.steps), end_reason=run.end, final_nodes=nodes, final_edges=edges,
+        official_progress=None if scores.official.progress is None else float(scores.official.progress),
+        official_success=bool(scores.official.success),
+        strict_progress=float(scores.strict.progress or 0.0), strict_success=bool(scores.strict.success),
         official_met_any_step=bool(official_any), strict_met_any_step=bool(strict_any),
-        goal_subjects=comp.subjects, goal_targets=comp.targets, moved=moved, error=error,
-        seconds=t_end - t_start, agent_seconds=agent_seconds, scoring_seconds=t_end - t_score,
+        goal_subjects=subjects, goal_targets=targets, moved=moved, error=run.error, profile=env.profile.value,
+        parsed_goal=parsed if isinstance(parsed, str) else None,
+        seconds=t_end - t_start, agent_seconds=run.agent_seconds, scoring_seconds=t_end - t_score,
     )
 
 
@@ -324,13 +410,14 @@ def run_benchmark(
     perturb_probability: float = DEFAULT_PROBABILITY,
     on_episode: Callable[[EpisodeRecord], None] | None = None,
     plots: bool = False,
+    profile: Profile | str | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) a benchmark into ``out_dir`` and return the summary (also ``summary.json``)."""
     from robosr.bench.parallel import execute
 
     return execute(tasks, agent_name, dict(agent_options or {}), mode=mode, seed=seed, workers=workers,
                    out_dir=out_dir, instructions=instructions, max_steps=max_steps,
-                   perturb_probability=perturb_probability, on_episode=on_episode, plots=plots)
+                   perturb_probability=perturb_probability, on_episode=on_episode, plots=plots, profile=profile)
 
 
 def with_instructions(tasks: Iterable[Task], instructions: Mapping[int, str] | None) -> list[tuple[Task, str | None]]:
@@ -344,5 +431,5 @@ def with_instructions(tasks: Iterable[Task], instructions: Mapping[int, str] | N
     return out
 
 
-__all__ = ["DEFAULT_MAX_STEPS", "clear_cache", "goal_roles", "reply_is_end", "run_benchmark", "run_episode",
-           "with_instructions"]
+__all__ = ["DEFAULT_MAX_STEPS", "clear_cache", "goal_roles", "reply_is_end", "resolve_profile", "run_benchmark",
+           "run_episode", "with_instructions"]

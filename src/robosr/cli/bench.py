@@ -81,6 +81,7 @@ def bench_gsr(
     configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml (default: bundled sample)")] = None,  # noqa: UP045
     generate: Annotated[Optional[int], typer.Option("--generate", help="procedural suites: N tasks per cell")] = None,  # noqa: UP045
     mode: Annotated[str, typer.Option("--mode", help="reference | feedback | perturb")] = "reference",
+    profile: Annotated[Optional[str], typer.Option("--profile", help="semantics: gsr (the benchmark's code, bug for bug) | robosr (principled rules); reference mode is always gsr, the other modes default to robosr")] = None,  # noqa: UP045
     seed: Annotated[int, typer.Option("--seed", help="episode seed (perturbations; task generation)")] = 0,
     workers: Annotated[int, typer.Option("--workers", "-j", help="worker processes")] = 1,
     max_steps: Annotated[Optional[int], typer.Option("--max-steps", help="step budget (default per mode: 14/20/28)")] = None,  # noqa: UP045
@@ -130,14 +131,15 @@ def bench_gsr(
 
         def on_episode(rec: EpisodeRecord) -> None:
             nonlocal tp_sum, seen, errors
-            seen += 1
-            tp_sum += rec.official_progress
+            if rec.official_progress is not None:
+                seen += 1
+                tp_sum += rec.official_progress
             errors += rec.error is not None
-            progress.update(bar, advance=1, status=f"TP {tp_sum / seen:.3f}")
+            progress.update(bar, advance=1, status=f"TP {tp_sum / max(1, seen):.3f}")
 
         summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
                                 instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
-                                on_episode=on_episode, plots=plots)
+                                on_episode=on_episode, plots=plots, profile=profile)
     typer.echo(table_document([summary]))
     if errors:
         typer.echo(f"warning: {errors} episode(s) ended with an agent error (see 'error' in episodes.jsonl)", err=True)

@@ -111,8 +111,8 @@ def plan_cmd(
         failed += not solved
         row = {
             "number": task.number, "suite": task.suite, "level": task.level, "plan": list(texts),
-            "length": len(texts), "official_progress": round(scores.official.progress, 6),
-            "strict_progress": round(scores.strict.progress, 6), "seconds": round(seconds, 6),
+            "length": len(texts), "official_progress": None if scores.official.progress is None else round(scores.official.progress, 6),
+            "strict_progress": round(scores.strict.progress or 0.0, 6), "seconds": round(seconds, 6),
         }
         if not solved:
             row["status"] = status
@@ -120,7 +120,7 @@ def plan_cmd(
             typer.echo(json.dumps(row))
         else:
             typer.echo(f"#{task.number} {task.cell} {task.instruction!r}: {status}, {len(texts)} "
-                       f"commands, official {scores.official.progress:.2f}, strict {scores.strict.progress:.2f}, "
+                       f"commands, official {_pct(scores.official.progress)}, strict {_pct(scores.strict.progress)}, "
                        f"{seconds * 1000:.1f} ms")
             for i, text in enumerate(texts, 1):
                 typer.echo(f"   {i:2d}. {text}")
@@ -170,3 +170,7 @@ def schema_cmd() -> None:
     from robosr.schema.jsonio import json_schema
 
     typer.echo(json.dumps(json_schema(), indent=2))
+
+
+def _pct(p: float | None) -> str:
+    return "undefined (0 of 0)" if p is None else f"{p:.2f}"

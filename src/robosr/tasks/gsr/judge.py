@@ -45,25 +45,35 @@ class JudgeSpec:
     relation: str = "in"  # as instructed: in | on
     drawers: tuple[str, ...] = ()
     selection: str = ""  # how the objects were selected, for reports
+    # "all items on table": the official judge rebuilds the selection from the *final* scene (J1)
+    from_final: bool = False
 
     def to_json(self) -> dict[str, Any]:
         return {"kind": self.kind.value, "objects": list(self.objects), "target": self.target,
-                "relation": self.relation, "drawers": list(self.drawers), "selection": self.selection}
+                "relation": self.relation, "drawers": list(self.drawers), "selection": self.selection,
+                "from_final": self.from_final}
 
     @classmethod
     def from_json(cls, doc: Any, path: str = "$") -> JudgeSpec:
-        d = _check_keys(doc, path, {"kind", "objects", "target", "relation", "drawers", "selection"})
+        d = _check_keys(doc, path, {"kind", "objects", "target", "relation", "drawers", "selection"},
+                        optional={"from_final"})
         try:
             kind = JudgeKind(d["kind"])
         except ValueError:
             raise SchemaError(f"unknown judge kind {d['kind']!r}; expected one of {[k.value for k in JudgeKind]}",
                               path=f"{path}.kind") from None
-        return cls(kind, tuple(d["objects"]), d["target"], d["relation"], tuple(d["drawers"]), d["selection"])
+        from_final = d.get("from_final", False)
+        if not isinstance(from_final, bool):
+            raise SchemaError(f"expected true or false, got {from_final!r}", path=f"{path}.from_final")
+        return cls(kind, tuple(d["objects"]), d["target"], d["relation"], tuple(d["drawers"]), d["selection"],
+                   from_final)
 
 
 @dataclass(frozen=True, slots=True)
 class Score:
-    progress: float
+    """A judge's verdict; ``progress`` is ``None`` where the judge's ratio is undefined (0 of 0)."""
+
+    progress: float | None
     success: bool
     detail: str = ""
 
@@ -138,7 +148,8 @@ def _read_move_all(text: str, s: str, graph: SceneGraph) -> JudgeSpec:
     except InstructionError as exc:
         raise InstructionError(f"instruction {text!r}: {exc}") from None
     objs = sel.resolve(graph)
-    return JudgeSpec(JudgeKind.MOVE_ALL, objs, target, prep or "in", (), sel.describe())
+    from_final = sel.located == ("on", "table") and sel.colour is None
+    return JudgeSpec(JudgeKind.MOVE_ALL, objs, target, prep or "in", (), sel.describe(), from_final)
 
 
 def _selection(phrase: str, graph: SceneGraph, aliases: dict[str, str], target: str) -> Selector:
@@ -190,13 +201,33 @@ def _first_loc(graph: SceneGraph, x: str) -> str | None:
     return None
 
 
+def _first_edge(graph: SceneGraph, x: str) -> tuple[str, str] | None:
+    for e in graph.edges:
+        if e.subject == x and e.relation in ("in", "on"):
+            return e.relation, e.object
+    return None
+
+
+def _final_items(spec: JudgeSpec, final: SceneGraph) -> tuple[str, ...]:
+    """J1: the non-container items still ``(on)table`` in ``final`` plus the items at the target."""
+    out = []
+    for node in final.nodes:
+        if node.id == "table" or node.category in CONTAINER_CATEGORIES or node.id == spec.target:
+            continue
+        loc = _first_edge(final, node.id)
+        if loc is not None and (loc == ("on", "table") or loc[1] == spec.target):
+            out.append(node.id)
+    return tuple(out)
+
+
 def official_score(spec: JudgeSpec, final: SceneGraph) -> Score:
     """Score ``final`` exactly as GSR-bench's judges do (flaws included)."""
     if spec.kind is JudgeKind.MOVE_ALL:
-        n = len(spec.objects)
+        objects = _final_items(spec, final) if spec.from_final else spec.objects
+        n = len(objects)
         if n == 0:
-            return Score(1.0, True, "0/0 selected objects (empty selection counts as success)")
-        at = sum(1 for x in spec.objects if _first_loc(final, x) == spec.target)
+            return Score(None, True, "0/0 selected objects: empty selection, counted a success; progress undefined")
+        at = sum(1 for x in objects if _first_loc(final, x) == spec.target)
         return Score(at / n, at == n, f"{at}/{n} at {spec.target}")
     if spec.kind is JudgeKind.COLOUR_BOX:
         correct = 0
@@ -214,6 +245,9 @@ def official_score(spec: JudgeSpec, final: SceneGraph) -> Score:
         items = set(spec.objects)
         per = {d: [x for x in xs if x in items] for d, xs in contents.items()}
         others = {d: [x for x in xs if x not in items] for d, xs in contents.items()}
+        stray = [x for xs in others.values() for x in xs]
+        if stray:  # J2: one unrelated object in or on any drawer zeroes the whole score
+            return Score(0.0, False, f"0/3 drawer points (unrelated items in drawers: {', '.join(stray)})")
         full = [d for d, xs in per.items() if len(xs) == len(items)]
         if len(items) > 1 and full:
             points = 0.0 if others[full[0]] else 0.8
