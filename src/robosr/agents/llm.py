@@ -101,8 +101,9 @@ class LLMAgent:
     def messages(self, obs: Observation) -> list[Message]:
         if self.config.prompt == "robosr":
             return robosr_planning_messages(obs.graph, obs.instruction, obs.history, obs.feedback)
-        prev = obs.previous_action if obs.previous_ok else None
-        msgs = reference_messages(obs.graph, obs.instruction, prev)
+        answered = obs.previous_ok or obs.previous_status in ("no_effect", "timeout", "repeated")
+        prev = obs.previous_action if answered else None
+        msgs = reference_messages(obs.graph, obs.instruction, prev, obs.previous_status)
         if obs.feedback:
             what = f"The previous action '{obs.previous_action}'" if obs.previous_action else "The previous reply"
             msgs.append({"role": "user", "content": f"{what} was refused: {obs.feedback}"})

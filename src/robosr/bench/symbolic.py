@@ -120,7 +120,7 @@ class SymbolicEnvironment:
             cmd = gsr.parse_validator_command(command) if self.profile is Profile.GSR else parse_command(command)
         except CommandParseError:
             return None
-        return self.world.resolve(cmd)
+        return self.world.resolve(cmd, state=self.state)
 
     def step(self, command: str) -> StepOutcome:
         act = self.read(command)

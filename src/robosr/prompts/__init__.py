@@ -31,19 +31,29 @@ REFERENCE_SYSTEM = (
 )
 
 
-def reference_observation(graph: SceneGraph, previous_action: str | None = None) -> str:
+def reference_observation(graph: SceneGraph, previous_action: str | None = None, status: str | None = None,
+                          timestamp: int = 0) -> str:
+    """The observation text of GSR-bench's reference tool (FORMAT.md §4) for what happened to
+    ``previous_action``: executed, timed out (``no_effect``/``timeout``: the simulator never signalled
+    completion) or refused as a repetition (text only, no graph)."""
+    if status == "repeated" and previous_action is not None:
+        return f"invalid, reason: The action \"{{'query': '{previous_action}'}}\" is the same as the one before last."
     nodes, edges = to_wire(graph)
-    body = "Current scene graph: " + json.dumps({"nodes": nodes, "edges": edges}, indent=2, ensure_ascii=False)
+    doc = {"timestamp": timestamp, "nodes": nodes, "edges": edges}
+    body = "Current scene graph: " + json.dumps(doc, indent=2, ensure_ascii=False)
     if previous_action is None:
         return body
+    if status in ("no_effect", "timeout"):
+        return f"The action '{previous_action}' timed out waiting for completion signal.\n\n{body}"
     return f"The previous action '{previous_action}' was executed successfully.\n\n{body}"
 
 
-def reference_messages(graph: SceneGraph, instruction: str, previous_action: str | None = None) -> list[Message]:
+def reference_messages(graph: SceneGraph, instruction: str, previous_action: str | None = None,
+                       status: str | None = None) -> list[Message]:
     """The three messages of GSR-bench's reference agent (no history)."""
     return [
         {"role": "system", "content": REFERENCE_SYSTEM},
-        {"role": "user", "content": reference_observation(graph, previous_action)},
+        {"role": "user", "content": reference_observation(graph, previous_action, status)},
         {"role": "user", "content": f" and user query is {instruction}"},
     ]
 

@@ -258,10 +258,15 @@ class World:
         hits = [j for j, full in enumerate(self.names) if full.endswith("/" + name)]
         return hits[0] if len(hits) == 1 else None
 
-    def resolve(self, cmd: Command, *, lenient: bool = False) -> Action | Outcome:
-        """An :class:`Action`, or a refusing :class:`Outcome` (rule 1) for unknown names."""
+    def resolve(self, cmd: Command, *, lenient: bool = False, state: State | None = None) -> Action | Outcome:
+        """An :class:`Action`, or a refusing :class:`Outcome` (rule 1) for unknown names.  Under ``gsr``,
+        ``table`` is no movable source, and an unknown ``open``/``close`` name that occurs inside an
+        edge of ``state``'s graph counts as found but stateless (the validator's substring look-up)."""
         x = self.resolve_name(cmd.obj, lenient=lenient)
-        if x is None or (x == self.table and self.profile is Profile.GSR):
+        gsr_profile = self.profile is Profile.GSR
+        if x is None and gsr_profile and cmd.verb is not Verb.MOVE and self._in_edge_text(cmd.obj, state):
+            return Outcome(False, self.initial, Reason.NOT_OPENABLE, (("x", cmd.obj),))
+        if x is None or (x == self.table and cmd.verb is Verb.MOVE and gsr_profile):
             return Outcome(False, self.initial, Reason.UNKNOWN_OBJECT, (("x", cmd.obj),))
         if cmd.verb is Verb.OPEN:
             return Action(OPEN_V, x)
@@ -272,6 +277,15 @@ class World:
         if y is None:
             return Outcome(False, self.initial, Reason.UNKNOWN_TARGET, (("x", cmd.obj), ("y", cmd.target)))
         return Action(MOVE, x, y, IN if cmd.prep is Prep.IN else ON)
+
+    def _in_edge_text(self, name: str, state: State | None) -> bool:
+        st = self.initial if state is None else state
+        for i in range(self.n):
+            e = self.location_edge(st, i)
+            if e is not None and name in f"{e.subject}({e.relation}){e.object}":
+                return True
+        return any(name in f"{e.subject}({e.relation}){e.object}" for e in self.base.edges
+                   if e.relation != "part_of" and e.relation not in REL_NAMES)
 
     def command(self, action: Action) -> Command:
         x = self.names[action.x]
