@@ -153,14 +153,14 @@ def distances(space: Space, goal: GroundGoal) -> dict[State, int]:
 
 
 @functools.cache
-def spaces() -> tuple[tuple[int, Space], ...]:
-    """Small random scenes (20..1200 reachable states) with their full state spaces."""
+def spaces(profile: str = "robosr") -> tuple[tuple[int, Space], ...]:
+    """Small random scenes (20..1200 reachable states) with their full state spaces under ``profile``."""
     out = []
     seed = 0
     while len(out) < 24 and seed < 400:
         rng = random.Random(seed)
         g = random_scene(rng, max_boxes=2, max_lid_boxes=1, max_small=3, cabinet=rng.random() < 0.3)
-        space = enumerate_space(World(g), 1200)
+        space = enumerate_space(World(g, profile), 1200)
         if space is not None and len(space.states) >= 20:
             out.append((seed, space))
         seed += 1
@@ -201,9 +201,9 @@ def random_goal(rng: random.Random, graph: SceneGraph) -> Goal:
 def goal_from_state(rng: random.Random, world: World, target: State) -> Goal:
     """A goal that ``target`` satisfies (so it is solvable), mixing every condition kind."""
     g = world.to_graph(target)
-    movable = [n.id for n in g.nodes if n.affordances.movable]
-    places = [n.id for n in g.nodes if n.category != "cabinet"]
     loc = {e.subject: e for e in g.edges if e.relation in ("in", "on")}
+    movable = [n.id for n in g.nodes if n.affordances.movable and n.id in loc]  # not (out)table (gsr)
+    places = [n.id for n in g.nodes if n.category != "cabinet"]
     conds: list = []  # type: ignore[type-arg]
     for obj in rng.sample(movable, min(len(movable), rng.randint(1, 3))):
         e = loc[obj]
@@ -239,9 +239,11 @@ def test_brute_force_spaces_are_non_trivial() -> None:
     assert len(sizes) >= 20 and max(sizes) >= 500
 
 
+@pytest.mark.parametrize("profile", ["robosr", "gsr"])
 @pytest.mark.parametrize("k", range(24))
-def test_optimal_and_admissible_against_brute_force(k: int) -> None:
-    seed, space = spaces()[k]
+def test_optimal_and_admissible_against_brute_force(k: int, profile: str) -> None:
+    """A* is optimal and its heuristic admissible under both semantics profiles (BFS ground truth)."""
+    seed, space = spaces(profile)[k]
     world = space.world
     rng = random.Random(1000 + seed)
     deep = space.states[len(space.states) // 2:]

@@ -59,8 +59,17 @@ def plan_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="one JSON line per config")] = False,
     max_expansions: Annotated[int, typer.Option(help="A* expansion budget per task")] = 200_000,
     engine: Annotated[str, typer.Option(help="astar (robosr) or fd (unified-planning + Fast Downward)")] = "astar",
+    profile: Annotated[str, typer.Option("--profile", help="semantics the plan must hold under: robosr | gsr (the benchmark's code; A* only)")] = "robosr",
 ) -> None:
     """Plan GSR-bench configs optimally and score the reached state (official and strict)."""
+    from robosr.world.profiles import Profile, profile_of
+
+    prof = profile_of(profile)
+    if engine == "fd" and prof is not Profile.ROBOSR:
+        from robosr.errors import ConfigError
+
+        raise ConfigError("the PDDL export (--engine fd) encodes the robosr profile only; use --engine astar "
+                          "for --profile gsr")
     if engine not in ("astar", "fd"):
         from robosr.errors import ConfigError
 
@@ -85,7 +94,7 @@ def plan_cmd(
     failed = 0
     for task in tasks:
         t0 = time.perf_counter()
-        world = World(task.graph)
+        world = World(task.graph, prof)
         state = world.initial
         if engine == "fd":
             from robosr.planning.classical import solve_classical

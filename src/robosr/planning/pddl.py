@@ -133,6 +133,7 @@ def _action_text(name: str, src: Source, dst: Dest) -> str:
 def _domain_text() -> str:
     moves = "\n".join(_action_text(n, s, d) for n, s, d in _move_actions())
     return f"""; GSR-bench world model (robosr.world.model) -- see robosr.planning.pddl for what is modelled.
+; semantics profile: robosr (robosr.world.profiles); the gsr profile is not encoded
 (define (domain {DOMAIN_NAME})
   (:requirements {_REQUIREMENTS})
   (:types node config - object movable - node)
