@@ -50,10 +50,12 @@ class PlannerAgent:
         self._expected: State | None = None
         self.replans = 0  # plans made in the current episode, for diagnostics
 
-    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None) -> None:
+    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None, *,
+              profile: str = "robosr") -> None:
+        """Plan under the environment's semantics ``profile``, so predicted states match observed ones."""
         if task is None:
             raise ConfigError("the planner agent is privileged: reset() needs the task (its evaluator goal)")
-        self._world = World(task.graph)
+        self._world = World(task.graph, profile)
         self._goal = ground(task.goal, self._world)
         self._plan.clear()
         self._expected = None
