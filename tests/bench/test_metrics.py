@@ -140,3 +140,16 @@ def test_aggregate_and_summarise() -> None:
     assert list(s["suites"]) == ["SOD", "GCG"] and list(s["levels"]) == ["simple", "complex"]
     assert s["overall"] == agg
     assert aggregate([])["n"] == 0 and aggregate([])["task_progress"] == 0.0
+
+
+def test_task_progress_as_the_benchmarks_analysis_computes_it() -> None:
+    # each percentage rounded to one decimal; a 0-of-0 episode (progress undefined) is left out of the mean
+    # but still counts its success; an infrastructure failure is not the agent's and is counted apart
+    third = rec((OK, END), EndReason.AGENT_END, progress=1 / 3)
+    empty = rec((END,), EndReason.AGENT_END, met=True, progress=None, task_id="e", official_progress=None)
+    down = rec((step(StepStatus.ERROR),), EndReason.INFRASTRUCTURE, task_id="d", progress=0.0)
+    agg = aggregate([third, empty, down])
+    assert agg["task_progress"] == pytest.approx(0.333)  # round(33.333.., 1) = 33.3
+    assert (agg["n"], agg["scored"], agg["undefined_progress"], agg["infrastructure"]) == (2, 1, 1, 1)
+    assert agg["success_rate"] == pytest.approx(0.5)
+    assert agg["task_progress_all"] == pytest.approx(0.333 / 2)  # the unfinished episode counted as 0
