@@ -144,6 +144,10 @@ def bench_gsr(
     if errors:
         typer.echo(f"warning: {errors} episode(s) ended with an agent error (see 'error' in episodes.jsonl)", err=True)
     typer.echo(f"wrote {out / 'summary.json'}, {out / 'episodes.jsonl'}, {out / 'table.md'}")
+    from robosr.viewer import write_report
+
+    report = write_report(out)
+    typer.echo(f"report: {report} (open in a browser: {report.resolve().as_uri()})")
 
 
 @bench_app.command("compare")

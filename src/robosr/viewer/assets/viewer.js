@@ -77,7 +77,8 @@
     RUNS.forEach(run => {
       const counts = {};
       for (const row of run.rows) if (row.failure) counts[row.failure] = (counts[row.failure] || 0) + 1;
-      const total = run.rows.length || 1, keys = Object.keys(counts);
+      const total = run.rows.length || 1, order = Object.keys(P.failure);
+      const keys = Object.keys(counts).sort((a, b) => (order.indexOf(a) + 1 || 99) - (order.indexOf(b) + 1 || 99));
       bars += `<div><div>${esc(run.label)}: ${run.rows.length - keys.reduce((a, k) => a + counts[k], 0)} true successes of ${run.rows.length}</div><div class="fbar">`;
       for (const k of keys) bars += `<span title="${esc(title(k))}: ${counts[k]}" style="width:${(100 * counts[k] / total).toFixed(2)}%;background:${colour(k)}"></span>`;
       bars += "</div></div>";
