@@ -65,7 +65,7 @@ def test_last_record_per_task_wins_and_missing_folder_is_an_error(sample_runs: d
     (tmp_path / "episodes.jsonl").write_text("".join(json.dumps(d) + "\n" for d in [*docs, again]), encoding="utf-8")
     run = load_run(tmp_path)
     assert len(run.rows) == 9 and run.rows[-1]["instruction"] == "rerun"
-    with pytest.raises(SchemaError, match="no episodes.jsonl"):
+    with pytest.raises(SchemaError, match=r"no episodes\.jsonl"):
         load_run(tmp_path / "nothing")
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -67,7 +68,7 @@ def _check_geometry(b: Box) -> None:
         assert c.y + c.h <= b.y, (b.id, c.id)  # stacked above its support
         _check_geometry(c)
     for group in (b.inside, b.on):  # siblings never overlap
-        for left, right in zip(group, group[1:]):
+        for left, right in itertools.pairwise(group):
             assert left.x + left.w <= right.x or left.y + left.h <= right.y, (left.id, right.id)
 
 
@@ -76,7 +77,7 @@ def test_sample_config_geometry(number: int, nodes: list[str], edges: list[str])
     scene = layout(nodes, edges)
     for r in scene.roots:
         _check_geometry(r)
-        assert 0 <= r.x and r.x + r.bw <= scene.width and 0 <= r.y and r.y + r.h <= scene.height
+        assert r.x >= 0 and r.x + r.w <= scene.width and r.y >= 0 and r.y + r.h <= scene.height
 
 
 @st.composite

@@ -135,43 +135,73 @@ def write_reports(out: Path, summary: dict[str, Any], *, plots: bool = False) ->
     return written
 
 
+def plot_title(summary: dict[str, Any]) -> str:
+    """``<run label> · <mode> · <instruction set> · n=<episodes>``: what a plot shows, read off the summary."""
+    label = summary.get("label", summary["agent"]) + (f" {PRIVILEGED_MARK}" if summary["privileged"] else "")
+    shown = (summary.get("config") or {}).get("instructions")
+    instr = f"instructions {Path(str(shown)).name}" if shown else "original instructions"
+    return f"{label} · {summary['mode']} · {instr} · n={summary['overall']['n']}"
+
+
+def cell_label(cell: str, n: int) -> str:
+    """``SOD/simple`` -> ``SOD\nEasy\nn=20`` (the tables' level names)."""
+    suite, _, level = cell.partition("/")
+    return f"{suite}\n{LEVEL_TITLES.get(level, level)}\nn={n}"
+
+
 def write_plots(out: Path, summary: dict[str, Any]) -> list[Path]:
-    """``tp_per_cell.png`` and ``failures_per_suite.png`` (matplotlib, Agg backend)."""
+    """``tp_per_cell.png`` and ``failures_per_suite.png`` (matplotlib, Agg backend).
+
+    Colours are fixed per series and failure category (:mod:`robosr.bench.palette`), so plots of
+    different runs can be compared side by side; legends sit outside the bars.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
-    label = summary.get("label", summary["agent"]) + (f" {PRIVILEGED_MARK}" if summary["privileged"] else "")
+    from robosr.bench.palette import FAILURE_TITLES, colour
+
+    title = plot_title(summary)
     cells = list(summary["cells"])
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(cells) + 2), 3.6))
+    fig, ax = plt.subplots(figsize=(max(6.5, 0.95 * len(cells) + 2.5), 3.9))
     xs = range(len(cells))
-    ax.bar([x - 0.2 for x in xs], [summary["cells"][c]["task_progress"] for c in cells], 0.4, label="official TP")
+    ax.bar([x - 0.2 for x in xs], [summary["cells"][c]["task_progress"] for c in cells], 0.4, label="official TP",
+           color="#4c72b0")
     ax.bar([x + 0.2 for x in xs], [summary["cells"][c]["strict_task_progress"] for c in cells], 0.4,
-           label="strict TP")
-    ax.set_xticks(list(xs), [c.replace("/", "\n") for c in cells], fontsize=8)
+           label="strict TP", color="#dd8452")
+    ax.set_xticks(list(xs), [cell_label(c, summary["cells"][c]["n"]) for c in cells], fontsize=8)
     ax.set_ylim(0, 1.05)
+    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
     ax.set_ylabel("Task Progress")
-    ax.set_title(f"{label} ({summary['mode']})")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(f"Task Progress per cell — {title}", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
     p1 = out / "tp_per_cell.png"
     fig.savefig(p1, dpi=120)
     plt.close(fig)
 
     suites = list(summary["suites"])
-    kinds = [f.value for f in Failure]
+    kinds = [f.value for f in Failure] + sorted({k for s in suites for k in summary["suites"][s]["failures"]}
+                                                 - {f.value for f in Failure})
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    ax.set_title(f"Failure categories per suite — {title}", fontsize=9)
     bottom = [0] * len(suites)
     for k in kinds:
-        vals = [summary["suites"][s]["failures"][k] for s in suites]
+        vals = [int(summary["suites"][s]["failures"].get(k, 0)) for s in suites]
         if any(vals):
-            ax.bar(suites, vals, bottom=bottom, label=k)
+            ax.bar(suites, vals, bottom=bottom, label=FAILURE_TITLES.get(k, k), color=colour(k))
             bottom = [b + v for b, v in zip(bottom, vals)]
-    ax.set_ylabel("failed episodes")
-    ax.set_title(f"Failure categories per suite — {label} ({summary['mode']})", fontsize=9)
     if any(bottom):
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.set_xticks(range(len(suites)), [f"{s}\nn={summary['suites'][s]['n']}" for s in suites], fontsize=8)
+        ax.set_ylabel("failed episodes")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    else:
+        ax.axis("off")
+        ax.text(0.5, 0.5, f"no failures: all {summary['overall']['n']} episodes are True Successes",
+                ha="center", va="center", fontsize=11, transform=ax.transAxes)
     fig.tight_layout()
     p2 = out / "failures_per_suite.png"
     fig.savefig(p2, dpi=120)
