@@ -81,8 +81,13 @@ def register(app: typer.Typer) -> None:
         typer.echo("all samples verified")
 
     @data.command("stats")
-    def stats_cmd(directory: Annotated[Path, typer.Argument()]) -> None:
-        """Counts per task type, source, split and family (from the manifest)."""
+    def stats_cmd(
+        directory: Annotated[Path, typer.Argument()],
+        tokenizer: Annotated[Path | None, typer.Option(help="local tokenizer folder: token-length histograms")] = None,
+        limit: Annotated[int | None, typer.Option(help="tokenise at most this many samples")] = None,
+        plot: Annotated[Path | None, typer.Option(help="also write the length histograms as a PNG")] = None,
+    ) -> None:
+        """Counts per task type, source, split and family (from the manifest), then length histograms."""
         from robosr.data.engine import load_manifest
         from robosr.data.shards import merge_stats
 
@@ -94,6 +99,9 @@ def register(app: typer.Typer) -> None:
         st = merge_stats(man["shards"])
         typer.echo(json.dumps({"complete": man["complete"], "shards": len(man["shards"]), **st["counts"],
                                "dropped": man["dropped"]}, indent=2))
+        from robosr.data.lengths import show_lengths
+
+        typer.echo(show_lengths(directory, st["lengths"], tokenizer=tokenizer, limit=limit, plot=plot), nl=False)
 
     @data.command("show")
     def show_cmd(
