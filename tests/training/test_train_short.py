@@ -88,6 +88,7 @@ def test_sft_then_grpo_then_agent_acts(base: Path, one_task: Path, tmp_path: Pat
     assert len(sft.losses) >= 4 and sft.losses[-1] < 0.6 * sft.losses[0]  # training loss falls
     assert (Path(sft.final_dir) / "config.json").is_file()
     assert (tmp_path / "sft" / "robosr_train_report.json").is_file()
+    assert (tmp_path / "sft" / "curves.png").is_file() and f"curves: {tmp_path / 'sft' / 'curves.png'}" in sft.notes
 
     grpo = run_grpo(recipe_from_dict({
         "stage": "grpo", "name": "g", "model": {"path": sft.final_dir, "dtype": "float32"}, "lora": {"enabled": False},
@@ -97,6 +98,7 @@ def test_sft_then_grpo_then_agent_acts(base: Path, one_task: Path, tmp_path: Pat
         "grpo": {"num_generations": 4, "max_completion_length": 16, "beta": 0.04},
     }))
     assert grpo.steps == 2 and len(grpo.rewards) == 2
+    assert (tmp_path / "grpo" / "curves.png").is_file()
 
     agent = build_agent("model", model_path=grpo.final_dir, max_new_tokens=24)
     task = load_gsr_tasks(sample_configs_path())[0]

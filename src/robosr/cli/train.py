@@ -71,6 +71,15 @@ def recipes_cmd() -> None:
         typer.echo(f"{p.stem}\t{p}")
 
 
+@train_app.command("curves")
+def curves_cmd(output_dir: Annotated[Path, typer.Argument(help="a training output folder (trainer_state.json)")]) -> None:
+    """Plot loss/reward curves of a (finished or interrupted) run to OUTPUT_DIR/curves.png."""
+    from robosr.training.curves import write_curves
+
+    for note in write_curves(output_dir):
+        typer.echo(note)
+
+
 @train_app.command("demo")
 def demo_cmd(
     out: Annotated[Path, typer.Option("--out", "-o", help="run directory")],

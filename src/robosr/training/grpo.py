@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from robosr.errors import ConfigError
 from robosr.training.config import Recipe, Stage
+from robosr.training.curves import write_curves
 from robosr.training.rewards import paper_rewards
 from robosr.training.run import (
     RunKind,
@@ -143,6 +144,6 @@ def run_grpo(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     hist = trainer.state.log_history
     report = TrainReport("grpo", RunKind.TRAINED, recipe.train.output_dir, str(out), plan_for(recipe, world_size),
                          len(train), trainer.state.global_step, timer.seconds, logged(hist, "loss"),
-                         logged(hist, "reward"))
+                         logged(hist, "reward"), notes=write_curves(recipe.train.output_dir, stage="grpo"))
     write_run_files(recipe, report)
     return report

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from robosr.errors import ConfigError
 from robosr.training.config import Recipe, Stage
+from robosr.training.curves import write_curves
 from robosr.training.run import (
     RunKind,
     Timer,
@@ -109,6 +110,7 @@ def run_sft(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     trainer.state.save_to_json(str(Path(recipe.train.output_dir) / "trainer_state.json"))  # full log history
     hist = trainer.state.log_history
     report = TrainReport("sft", RunKind.TRAINED, recipe.train.output_dir, str(out), plan_for(recipe, world_size),
-                         len(train), trainer.state.global_step, timer.seconds, logged(hist, "loss"))
+                         len(train), trainer.state.global_step, timer.seconds, logged(hist, "loss"),
+                         notes=write_curves(recipe.train.output_dir, stage="sft"))
     write_run_files(recipe, report)
     return report
