@@ -137,7 +137,9 @@ def test_perturbations_and_two_runs_side_by_side(driver: Any, sample_runs: dict[
             break
     views = driver.find_elements(By.CSS_SELECTOR, "#episode-view .episode")
     assert len(views) == 2
-    assert views[1].find_elements(By.CSS_SELECTOR, ".pert")  # perturbations are shown in the interpreter's run
+    perts = views[1].find_elements(By.CSS_SELECTOR, ".pert")  # perturbations are shown in the interpreter's run
+    assert len(perts) == perturbed["perturbations"]
+    assert all("acted on" in p.text for p in perts)  # and where the agent acted on the displaced object again
     assert views[1].find_elements(By.CSS_SELECTOR, "svg.scene .changed")  # and the change they made
     assert not _errors(driver), _errors(driver)
 

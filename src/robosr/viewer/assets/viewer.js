@@ -150,12 +150,18 @@
     if (!row) return '<td colspan="3" class="hint">not in run</td>';
     return `<td>${badge(row.cls)}</td><td>${row.failure ? badge(row.failure, title(row.failure)) : ""}</td><td class="num">${fmt(row.tp)}</td>`;
   }
+  const ABBR = {true_success: "TS", false_positive: "FP", goal_error: "GE", planning_error: "PE"};
+  function outcomeCell(row) {  // compact, for two runs side by side
+    if (!row) return '<td class="hint">not in run</td>';
+    const cls = row.cls ? `<span class="badge" title="${esc(row.cls.replace(/_/g, " "))}" style="background:${colour(row.cls)}">${esc(ABBR[row.cls] || row.cls)}</span>` : "";
+    return `<td>${cls} ${row.failure ? badge(row.failure, title(row.failure)) : ""} <span class="num">${fmt(row.tp)}</span></td>`;
+  }
   function renderList() {
     const total = RUNS.reduce((a, r) => a + r.rows.length, 0);
     $("f-count").textContent = `${current.length} of ${TWO ? PAIRS.length + " tasks" : total + " episodes"} shown`;
     let h;
     if (!TWO) h = "<tr><th>task</th><th>cell</th><th>class</th><th>failure</th><th>TP</th><th>steps</th><th>instruction</th></tr>";
-    else h = `<tr><th>task</th><th>cell</th><th colspan="3">${esc(RUNS[0].label)}</th><th colspan="3">${esc(RUNS[1].label)}</th><th>diff</th></tr>`;
+    else h = '<caption class="hint">TS true success · FP false positive · GE goal error · PE planning error</caption>' + `<tr><th>task</th><th>cell</th><th>${esc(RUNS[0].label)}</th><th>${esc(RUNS[1].label)}</th><th>diff</th></tr>`;
     current.slice(0, state.shown).forEach((it, j) => {
       if (it.kind === "one") {
         const row = it.row, sel = state.selected && state.selected.kind === "one" && state.selected.row === row ? " selected" : "";
@@ -165,7 +171,7 @@
         const p = it.pair, a = p.a === null ? null : RUNS[0].rows[p.a], b = p.b === null ? null : RUNS[1].rows[p.b], any = a || b;
         const sel = state.selected && state.selected.kind === "pair" && state.selected.pair === p ? " selected" : "";
         h += `<tr class="ep${sel}" data-j="${j}" title="${esc(any.instruction)}"><td>${esc(any.number !== null ? any.number : any.task_id)}</td><td>${esc(cellTitle(any.cell))}</td>` +
-          outcomeCells(a) + outcomeCells(b) + `<td>${esc(p.diff)}</td></tr>`;
+          outcomeCell(a) + outcomeCell(b) + `<td>${esc(p.diff)}</td></tr>`;
       }
     });
     $("episode-list").innerHTML = h;
@@ -193,11 +199,29 @@
     const note = ch.size ? `<div class="changes">changed: ${[...ch].map(esc).join(", ")}</div>` : "";
     return note + `<div class="scene-wrap">${robosrScene.sceneSvg(nodes || [], edges || [], ch)}</div>`;
   }
-  function stepCard(s, prev, r) {
+  function corrections(steps) {
+    // perturbation at turn i on object X -> the first later executed command that acts on X
+    const out = {};
+    steps.forEach((s, i) => {
+      if (!s.perturbation || typeof s.perturbation.command !== "string") return;
+      const obj = s.perturbation.command.split(/\s+/)[1];
+      for (let j = i; j < steps.length; j++) {
+        const c = steps[j].command;
+        if (steps[j].status === "executed" && typeof c === "string" && c.split(/\s+/).includes(obj)) { out[i] = [obj, steps[j].index]; return; }
+      }
+      out[i] = [obj, null];
+    });
+    return out;
+  }
+  function stepCard(s, prev, r, fix) {
     const st = String(s.status), col = colour(st);
     let h = `<div class="step" id="s-${r}-${s.index}" data-status="${esc(st)}" style="border-left-color:${col}"><div class="head">` +
       `<b>step ${esc(s.index)}</b>${badge(st)}<span class="cmd">${esc(s.command === null || s.command === undefined ? "(no command)" : s.command)}</span></div>`;
-    if (s.perturbation) h += `<div class="pert">perturbation before this observation: <b>${esc(s.perturbation.kind)}</b> — ${esc(s.perturbation.command)}; the agent must correct it</div>`;
+    if (s.perturbation) {
+      const note = !fix ? "" : fix[1] === null ? `; the agent never acted on ${esc(fix[0])} again` :
+        `; the agent acted on ${esc(fix[0])} again at <a href="#s-${r}-${esc(fix[1])}">step ${esc(fix[1])}</a>`;
+      h += `<div class="pert">perturbation before this observation: <b>${esc(s.perturbation.kind)}</b> — ${esc(s.perturbation.command)}${note}</div>`;
+    }
     h += sceneBlock(s.nodes, s.edges, prev ? prev.nodes : null, prev ? prev.edges : null);
     h += `<pre class="reply">${esc(s.reply)}</pre>`;
     if (st !== "executed" && st !== "end" && (s.reason || s.message)) h += `<div class="why">${s.reason ? "<b>" + esc(s.reason) + "</b>: " : ""}${esc(s.message)}</div>`;
@@ -222,7 +246,8 @@
     h += '<div class="strip">' + steps.map(s => `<a href="#s-${r}-${esc(s.index)}" data-step="${esc(s.index)}" style="background:${colour(String(s.status))}" title="${esc(s.status)}: ${esc(s.command)}">${esc(s.index)}</a>`).join("") +
       `<a href="#s-${r}-final" style="background:#444">end</a></div>`;
     h += '<div class="timeline">';
-    steps.forEach((s, i) => { h += stepCard(s, i ? steps[i - 1] : null, r); });
+    const fixes = corrections(steps);
+    steps.forEach((s, i) => { h += stepCard(s, i ? steps[i - 1] : null, r, fixes[i]); });
     const last = steps.length ? steps[steps.length - 1] : null;
     h += `<div class="step final" id="s-${r}-final"><div class="head"><b>final state</b>${badge(row.cls)}</div>` +
       sceneBlock(doc.final_nodes, doc.final_edges, last ? last.nodes : null, last ? last.edges : null) + "</div></div>";
