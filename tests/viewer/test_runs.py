@@ -45,18 +45,20 @@ def test_newer_records_extra_fields_and_torn_lines_are_read(sample_runs: dict[st
     docs = _docs(sample_runs["random"])
     v2 = []
     for d in docs:
-        d = dict(d, version=2, profile="robosr", official_progress=None, parsed_goal={"in": ["red_cube1", "blue_box"]})
-        d["steps"] = [dict(s, status="no_effect" if s["status"] == "refused" else s["status"], outcome_ms=3)
+        d = dict(d, version=99, official_progress=None, parsed_goal="in(red_cube1, blue_box)",
+                 future_field={"x": 1})
+        d["steps"] = [dict(s, status="stalled" if s["status"] == "error" else s["status"], outcome_ms=3)
                       for s in d["steps"]]
         v2.append(d)
     text = "".join(json.dumps(d) + "\n" for d in v2) + '{"format": "robosr.episode", "vers'  # torn last line
     (tmp_path / "episodes.jsonl").write_text(text, encoding="utf-8")
     run = load_run(tmp_path)
     assert len(run.rows) == 9 and run.skipped_lines == 1 and run.summary is None
-    assert all(r["lenient"] and r["profile"] == "robosr" and r["tp"] is None for r in run.rows)
+    assert all(r["lenient"] and r["profile"] == d["profile"] and r["tp"] is None for r, d in zip(run.rows, docs))
     assert [r["cls"] for r in run.rows] == [r["cls"] for r in load_run(sample_runs["random"]).rows]
     decoded = json.loads(gzip.decompress(base64.b64decode(chunks(run)[0])))
-    assert decoded[0]["parsed_goal"] == {"in": ["red_cube1", "blue_box"]}  # unknown fields kept for the page
+    assert decoded[0]["future_field"] == {"x": 1}  # unknown fields kept for the page
+    assert decoded[0]["parsed_goal"] == "in(red_cube1, blue_box)"
 
 
 def test_last_record_per_task_wins_and_missing_folder_is_an_error(sample_runs: dict[str, Path], tmp_path: Path) -> None:

@@ -21,8 +21,9 @@ from robosr.errors import RobosrError, SchemaError
 
 CHUNK = 25  # episodes per compressed chunk: one chunk is decoded when one of its episodes is opened
 
-# v2 statuses -> the nearest status the v1 reader knows (classification only; the page shows the real one)
-_STATUS_FALLBACK = {"no_effect": "refused", "repeated": "repetition", "timeout": "error"}
+# statuses this robosr's reader may not know -> the nearest it does (classification only; the page shows
+# the real one); anything else unknown counts as an error turn
+_STATUS_FALLBACK = {"no_effect": "refused", "repeated": "repetition", "repetition": "repeated", "timeout": "error"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,7 +40,7 @@ class Run:
 def _classify(doc: dict[str, Any]) -> tuple[str | None, str | None, bool]:
     """(episode class, failure category, classified leniently)."""
     from robosr.bench.metrics import episode_class, failure_category
-    from robosr.bench.records import EPISODE_VERSION, EpisodeRecord, StepRecord, episode_from_json
+    from robosr.bench.records import EPISODE_VERSION, EpisodeRecord, StepRecord, StepStatus, episode_from_json
 
     try:
         rec = episode_from_json(doc)
@@ -53,11 +54,15 @@ def _classify(doc: dict[str, Any]) -> tuple[str | None, str | None, bool]:
     reduced["version"] = EPISODE_VERSION
     if reduced.get("official_progress") is None:
         reduced["official_progress"] = 0.0
+    known = {st.value for st in StepStatus}
     steps = []
     for s in doc.get("steps") or []:
         if isinstance(s, dict):
             t = {k: v for k, v in s.items() if k in step_keys}
-            t["status"] = _STATUS_FALLBACK.get(str(t.get("status")), t.get("status"))
+            status = str(t.get("status"))
+            if status not in known:
+                status = _STATUS_FALLBACK.get(status, "error")
+                t["status"] = status if status in known else "error"
             steps.append(t)
     reduced["steps"] = steps
     try:
@@ -82,7 +87,6 @@ def _row(i: int, doc: dict[str, Any]) -> dict[str, Any]:
         "instruction": str(doc.get("instruction") or ""), "cls": cls, "failure": failure,
         "tp": _num(doc.get("official_progress")), "stp": _num(doc.get("strict_progress")),
         "steps": len(steps), "executed": sum(1 for s in steps if s.get("status") == "executed"),
-        "refused": sum(1 for s in steps if s.get("status") not in ("executed", "end")),
         "perturbations": sum(1 for s in steps if s.get("perturbation")),
         "end_reason": doc.get("end_reason"), "error": doc.get("error"),
         "chunk": i // CHUNK, "k": i % CHUNK,
