@@ -142,3 +142,29 @@ def test_draw_cli_svg_and_png(tmp_path: Path) -> None:
     png = tmp_path / "scene.png"
     assert main(["draw", str(wire), "--out", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_rgb_mask_overlay(tmp_path: Path) -> None:
+    np = pytest.importorskip("numpy")
+    from PIL import Image
+
+    from robosr.cli.main import main
+
+    rgb = np.full((60, 80, 3), 200, dtype=np.uint8)
+    ids = np.zeros((60, 80), dtype=np.uint16)
+    ids[10:30, 10:30] = 1
+    ids[35:55, 40:70] = 2
+    Image.fromarray(rgb).save(tmp_path / "rgb.png")
+    Image.fromarray(ids).save(tmp_path / "masks.png")
+    (tmp_path / "masks.json").write_text('{"format": "robosr.masks", "version": 1, "instances": ['
+                                         '{"id": 1, "category": "cube", "colour": "red", "score": 0.9},'
+                                         '{"id": 2, "category": "box", "colour": "blue", "score": 0.8}]}')
+    wire = tmp_path / "g.json"
+    wire.write_text('{"nodes": ["table", "blue_box", "red_cube1"], "edges": ["blue_box(on)table", "red_cube1(on)table"]}')
+    out = tmp_path / "overlay.png"
+    assert main(["draw", str(wire), "--rgb", str(tmp_path / "rgb.png"), "--masks", str(tmp_path / "masks.png"),
+                 "--out", str(out)]) == 0
+    img = np.asarray(Image.open(out).convert("RGB"))
+    assert img.shape[1] > 80  # the relation list beside the image
+    assert (img[20, 20] != 200).any() and (img[45, 55] != 200).any() and (img[5, 5] == 200).all()
+    assert main(["draw", "--rgb", str(tmp_path / "rgb.png"), "--out", str(out)]) == 2  # masks missing

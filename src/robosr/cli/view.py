@@ -40,10 +40,23 @@ def draw(
     out: Annotated[Path, typer.Option("--out", "-o", help="scene.svg or scene.png")] = Path("scene.svg"),
     configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml: draw config --number N")] = None,  # noqa: UP045
     number: Annotated[Optional[int], typer.Option("--number", "-n", help="config number in --configs")] = None,  # noqa: UP045
+    rgb: Annotated[Optional[Path], typer.Option("--rgb", help="camera image: overlay instance masks on it (PNG out)")] = None,  # noqa: UP045
+    masks: Annotated[Optional[Path], typer.Option("--masks", help="with --rgb: instance-id PNG (+ .json labels)")] = None,  # noqa: UP045
 ) -> None:
-    """Draw a scene graph as nested frames (containers hold contents, stacks, drawers in order)."""
+    """Draw a scene graph as nested frames (containers hold contents, stacks, drawers in order).
+
+    With --rgb and --masks: the perception output over the image instead (GRAPH.json optional: its
+    relations are listed beside it).
+    """
     from robosr.viewer.draw import load_scene, write_picture
 
+    if rgb is not None or masks is not None:
+        from robosr.viewer.overlay import overlay_args, write_overlay
+
+        args = overlay_args(rgb, masks, out)
+        edges = load_scene(graph, None, None)[1] if graph is not None else []
+        typer.echo(f"wrote {write_overlay(edges=edges, **args)}")
+        return
     nodes, edges = load_scene(graph, configs, number)
     path = write_picture(nodes, edges, out)
     typer.echo(f"wrote {path}")

@@ -35,7 +35,7 @@ def _summary_view(summary: dict[str, Any] | None) -> dict[str, Any] | None:
     cells = summary.get("cells")
     overall = summary.get("overall")
     return {
-        "mode": summary.get("mode"), "privileged": bool(summary.get("privileged")),
+        "mode": summary.get("mode"), "profile": summary.get("profile"), "privileged": bool(summary.get("privileged")),
         "cells": {c: {k: v.get(k) for k in keep} for c, v in cells.items() if isinstance(v, dict)}
         if isinstance(cells, dict) else {},
         "overall": {k: overall.get(k) for k in keep} if isinstance(overall, dict) else None,

@@ -278,7 +278,9 @@
   function meta() {
     const parts = RUNS.map(run => {
       const c = run.config || {}, n = run.rows.length;
-      return `<b>${esc(run.label)}</b> — ${esc(run.path)} · ${n} episodes · mode ${esc(c.mode || (run.summary || {}).mode || "?")} · seed ${esc(c.seed !== undefined ? c.seed : "?")}` +
+      const profile = c.profile || (run.summary || {}).profile;
+      return `<b>${esc(run.label)}</b> — ${esc(run.path)} · ${n} episodes · mode ${esc(c.mode || (run.summary || {}).mode || "?")}` +
+        (profile ? ` · profile ${esc(profile)}` : "") + ` · seed ${esc(c.seed !== undefined ? c.seed : "?")}` +
         (c.instructions ? ` · instructions ${esc(c.instructions)}` : "") + (run.skipped ? ` · ${run.skipped} unreadable line(s) skipped` : "");
     });
     $("runs-meta").innerHTML = parts.join("<br>");
