@@ -156,3 +156,21 @@ def test_browser_draws_the_same_svg_as_python(driver: Any, sample_runs: dict[str
         js = driver.execute_script("return robosrScene.sceneSvg(arguments[0], arguments[1], arguments[2]);",
                                    nodes, edges, changed)
         assert js == scene_svg(nodes, edges, changed)
+
+
+def test_hostile_text_is_shown_not_run(driver: Any, sample_runs: dict[str, Path], tmp_path: Path) -> None:
+    evil = "</script><img src=x onerror=\"window.pwned=1\"> & <b>bold</b>\u2028"
+    lines = (sample_runs["random"] / "episodes.jsonl").read_text(encoding="utf-8").splitlines()
+    docs = [json.loads(ln) for ln in lines]
+    docs[0]["instruction"] = evil
+    docs[0]["steps"][0]["reply"] = evil
+    run = tmp_path / "evil"
+    run.mkdir()
+    (run / "episodes.jsonl").write_text("".join(json.dumps(d) + "\n" for d in docs), encoding="utf-8")
+    page = build_report([run], tmp_path / "evil.html")
+    _open(driver, page)
+    _open_episode(driver, _rows(driver)[0])
+    assert driver.execute_script("return window.pwned === undefined")
+    assert evil.strip("\u2028") in driver.find_element(By.CSS_SELECTOR, "#episode-view .instruction").text
+    assert not driver.find_elements(By.CSS_SELECTOR, "#episode-view img, #episode-list b")
+    assert not _errors(driver), _errors(driver)
