@@ -1,82 +1,42 @@
-"""The OpenAI-compatible ``llm`` agent against a real local HTTP server speaking chat completions."""
+"""The OpenAI-compatible ``llm`` agent through the official client, against a real local fake server:
+the protocol, sampling presets, feedback, and the endpoint fault suite (issue 10)."""
 
 from __future__ import annotations
 
 import json
 import socket
-import threading
 import time
 from collections.abc import Callable, Iterator
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
 from typing import Any
 
 import pytest
 
-from robosr.agents.base import AGENTS, build_agent
+from robosr.agents.base import AGENTS, Observation, build_agent
+from robosr.agents.endpoint import TokenUsage
 from robosr.bench.records import EndReason, StepStatus
 from robosr.bench.runner import run_episode
-from robosr.errors import BackendError, ConfigError
+from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
 from robosr.planning.search import plan_graph
 from robosr.prompts import REFERENCE_SYSTEM, ROBOSR_SYSTEM
 from robosr.schema.wire import from_wire
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 from robosr.tasks.task import Task
+from tests.agents.fake_openai import FakeServer, Reply, completion, sse
+
+pytest.importorskip("openai")
 
 SAMPLE = {t.number: t for t in load_gsr_tasks(sample_configs_path())}
-Reply = tuple[int, Any, float]  # status, JSON payload (or raw bytes), delay in seconds
-
-
-def completion(content: str) -> dict[str, Any]:
-    return {"id": "x", "object": "chat.completion", "model": "test",
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
-            "usage": {"prompt_tokens": 10, "completion_tokens": 3, "total_tokens": 13}}
-
-
-class ChatServer:
-    """A real HTTP server on 127.0.0.1 (ephemeral port) answering POST /v1/chat/completions."""
-
-    def __init__(self, respond: Callable[[dict[str, Any], int], Reply]) -> None:
-        self.respond = respond
-        self.requests: list[tuple[str, dict[str, str], dict[str, Any]]] = []
-        server = self
-
-        class Handler(BaseHTTPRequestHandler):
-            def do_POST(self) -> None:
-                body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
-                server.requests.append((self.path, dict(self.headers), body))
-                status, payload, delay = server.respond(body, len(server.requests))
-                if delay:
-                    time.sleep(delay)
-                raw = payload if isinstance(payload, bytes) else json.dumps(payload).encode()
-                try:
-                    self.send_response(status)
-                    self.send_header("Content-Type", "application/json")
-                    self.send_header("Content-Length", str(len(raw)))
-                    self.end_headers()
-                    self.wfile.write(raw)
-                except (BrokenPipeError, ConnectionResetError):
-                    pass
-
-            def log_message(self, *args: object) -> None:
-                pass
-
-        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-        self.httpd.daemon_threads = True
-        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
-        self.thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)
-        self.thread.start()
-
-    def close(self) -> None:
-        self.httpd.shutdown()
-        self.httpd.server_close()
+HI = [{"role": "user", "content": "hi"}]
+Respond = Callable[[dict[str, Any], int], Reply]
 
 
 @pytest.fixture
-def serve() -> Iterator[Callable[[Callable[[dict[str, Any], int], Reply]], ChatServer]]:
-    servers: list[ChatServer] = []
+def serve() -> Iterator[Callable[[Respond], FakeServer]]:
+    servers: list[FakeServer] = []
 
-    def start(respond: Callable[[dict[str, Any], int], Reply]) -> ChatServer:
-        servers.append(ChatServer(respond))
+    def start(respond: Respond) -> FakeServer:
+        servers.append(FakeServer(respond))
         return servers[-1]
 
     yield start
@@ -84,162 +44,284 @@ def serve() -> Iterator[Callable[[Callable[[dict[str, Any], int], Reply]], ChatS
         s.close()
 
 
-def planner_backend(task: Task, *, first: str | None = None) -> Callable[[dict[str, Any], int], Reply]:
+def llm(server: FakeServer, **options: Any) -> Any:
+    return build_agent("llm", base_url=server.url, model=options.pop("model", "m"),
+                       api_key_env=options.pop("api_key_env", "ROBOSR_TEST_NO_KEY"), **options)
+
+
+def planner_backend(task: Task, *, first: str | None = None, stream: bool = True) -> Respond:
     """Reads the scene graph out of the prompt and answers the planner's next command (or END)."""
 
     def respond(body: dict[str, Any], n: int) -> Reply:
         if first is not None and n == 1:
-            return 200, completion(f"Action: {first}"), 0.0
+            return sse(f"Action: {first}")
         text = "\n".join(m["content"] for m in body["messages"] if m["role"] == "user")
         if "Current scene graph: " in text:
-            doc, _ = json.JSONDecoder().raw_decode(text.split("Current scene graph: ", 1)[1])
+            doc, _ = json.JSONDecoder().raw_decode(text.rsplit("Current scene graph: ", 1)[1])
             graph = from_wire(doc["nodes"], doc["edges"])
-        else:  # robosr prompt: the compact scene is not wire JSON; replay the executed history instead
+        else:  # robosr prompt: replay the executed history
+            from robosr.world.model import apply_command
+
             graph = task.graph
             for line in text.splitlines():
                 if line.startswith("Done: "):
-                    from robosr.world.model import apply_command
-
                     for cmd in line[6:].split("; "):
                         graph = apply_command(graph, cmd).graph
         result = plan_graph(graph, task.goal, initial=task.graph)
         answer = "Action: END" if not result.texts else f"Reasoning: next step of the plan\nAction: {result.texts[0]}"
-        return 200, completion(answer), 0.0
+        return sse(answer) if stream else Reply(body=completion(answer))
 
     return respond
 
 
-def test_reference_episode_end_to_end_over_http(serve) -> None:  # type: ignore[no-untyped-def]
-    for number in (61, 180):
-        task = SAMPLE[number]
-        server = serve(planner_backend(task))
-        agent = build_agent("llm", base_url=server.url, model="qwen3-8b", api_key_env="ROBOSR_TEST_NO_KEY")
-        rec = run_episode(task, agent, mode="reference")
-        assert rec.end_reason is EndReason.AGENT_END and rec.official_success and rec.strict_success
-        assert rec.agent == "llm" and not rec.privileged
-        path, headers, body = server.requests[0]
-        assert path == "/v1/chat/completions" and "Authorization" not in headers
-        assert body["model"] == "qwen3-8b" and body["temperature"] == 1.0 and body["top_p"] == 0.9
-        msgs = body["messages"]
-        assert [m["role"] for m in msgs] == ["system", "user", "user"] and msgs[0]["content"] == REFERENCE_SYSTEM
-        assert msgs[1]["content"].startswith("Current scene graph: ")
-        assert msgs[2]["content"] == f" and user query is {task.instruction}"
-        second = server.requests[1][2]["messages"][1]["content"]
-        assert second.startswith(f"The previous action '{rec.steps[0].command}' was executed successfully.")
-        assert len(server.requests) == len(rec.steps) and agent.usage["total_tokens"] == 13 * len(rec.steps)
+# -- protocol --------------------------------------------------------------------------------
+@pytest.mark.parametrize("stream", [True, False])
+def test_reference_episode_end_to_end_with_the_gsr_preset(serve, stream: bool) -> None:  # type: ignore[no-untyped-def]
+    task = SAMPLE[61]
+    server = serve(planner_backend(task, stream=stream))
+    agent = llm(server, model="qwen3-8b", stream=stream)
+    rec = run_episode(task, agent, mode="reference")
+    assert rec.end_reason is EndReason.AGENT_END and rec.official_success and rec.strict_success
+    path, headers, body = server.requests[0]
+    assert path == "/v1/chat/completions" and "authorization" not in {k.lower() for k in headers}
+    assert body["model"] == "qwen3-8b" and (body["temperature"], body["top_p"], body["top_k"]) == (1.0, 0.9, 5)
+    assert body["max_tokens"] == 2048 and body["chat_template_kwargs"] == {"enable_thinking": False}
+    assert body.get("stream", False) is stream
+    msgs = body["messages"]
+    assert [m["role"] for m in msgs] == ["system", "user", "user"] and msgs[0]["content"] == REFERENCE_SYSTEM
+    assert msgs[2]["content"] == f" and user query is {task.instruction}"
+    second = server.requests[1][2]["messages"][1]["content"]
+    assert second.startswith(f"The previous action '{rec.steps[0].command}' was executed successfully.")
+    turns = len(rec.steps)
+    assert len(server.requests) == turns == agent.calls
+    assert agent.last_usage == TokenUsage(10, 3) and agent.usage == TokenUsage(10 * turns, 3 * turns)
 
 
-def test_retries_with_backoff_after_server_errors(serve) -> None:  # type: ignore[no-untyped-def]
-    def flaky(body: dict[str, Any], n: int) -> Reply:
-        return (500, {"error": "overloaded"}, 0.0) if n <= 2 else (200, completion("Action: END"), 0.0)
-
-    server = serve(flaky)
-    agent = build_agent("llm", base_url=server.url, model="m", backoff=0.05, retries=3)
-    t0 = time.perf_counter()
-    assert agent.complete([{"role": "user", "content": "hi"}]) == "Action: END"
-    assert agent.calls == 3 and len(server.requests) == 3
-    assert time.perf_counter() - t0 >= 0.05 + 0.1  # backoff 0.05 s then 0.1 s
-
-
-def test_gives_up_with_the_status_and_body(serve) -> None:  # type: ignore[no-untyped-def]
-    server = serve(lambda body, n: (503, {"error": "still warming up"}, 0.0))
-    agent = build_agent("llm", base_url=server.url, model="m", backoff=0.0, retries=2)
-    with pytest.raises(BackendError, match=r"HTTP 503 .*still warming up.*gave up after 3 attempts"):
-        agent.complete([{"role": "user", "content": "hi"}])
-    bad = serve(lambda body, n: (400, {"error": "unknown model 'm'"}, 0.0))
-    agent = build_agent("llm", base_url=bad.url, model="m", backoff=0.0, retries=5)
-    with pytest.raises(BackendError, match=r"HTTP 400 .*unknown model"):
-        agent.complete([{"role": "user", "content": "hi"}])
-    assert agent.calls == 1  # client errors are not retried
+def test_local_preset_overrides_and_label(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: sse("Action: END", usage=None))
+    agent = llm(server, sampling="local", max_tokens=32)
+    assert agent.complete(HI) == "Action: END" and agent.last_usage is None
+    body = server.requests[0][2]
+    assert body["temperature"] == 0.0 and body["max_tokens"] == 32
+    assert "top_k" not in body and "top_p" not in body and "chat_template_kwargs" not in body
+    cfg = agent.config
+    assert cfg.label() == "m (reference, local+max_tokens=32)"
+    assert cfg.settings()["paper_comparable"] is False
+    assert AGENTS.get("llm")(model="m").settings()["paper_comparable"] is True
 
 
-def test_malformed_responses_are_backend_errors(serve) -> None:  # type: ignore[no-untyped-def]
-    server = serve(lambda body, n: (200, b"<html>proxy error</html>", 0.0))
-    agent = build_agent("llm", base_url=server.url, model="m")
-    with pytest.raises(BackendError, match=r"chat-completions format.*proxy error"):
-        agent.complete([{"role": "user", "content": "hi"}])
-    server = serve(lambda body, n: (200, {"choices": [{"message": {"content": None}}]}, 0.0))
-    with pytest.raises(BackendError, match="expected a string"):
-        build_agent("llm", base_url=server.url, model="m").complete([{"role": "user", "content": "hi"}])
-
-
-def test_timeouts_and_unreachable_endpoints_end_the_episode_as_agent_error(serve) -> None:  # type: ignore[no-untyped-def]
-    server = serve(lambda body, n: (200, completion("Action: END"), 1.0))
-    agent = build_agent("llm", base_url=server.url, model="m", timeout=0.2, retries=1, backoff=0.0)
-    rec = run_episode(SAMPLE[1], agent)
-    assert rec.end_reason is EndReason.AGENT_ERROR and rec.steps[0].status is StepStatus.ERROR
-    assert "BackendError" in (rec.error or "") and "gave up after 2 attempts" in (rec.error or "")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    agent = build_agent("llm", base_url=f"http://127.0.0.1:{port}/v1", model="m", retries=0)
-    with pytest.raises(BackendError, match="cannot reach"):
-        agent.complete([{"role": "user", "content": "hi"}])
-
-
-def test_api_key_from_the_named_environment_variable(serve, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    monkeypatch.setenv("ROBOSR_TEST_KEY", "sk-test-123")
-    server = serve(lambda body, n: (200, completion("END"), 0.0))
-    agent = build_agent("llm", base_url=server.url + "/", model="m", api_key_env="ROBOSR_TEST_KEY", seed=5)
-    agent.complete([{"role": "user", "content": "hi"}])
+def test_api_key_header_and_seed(serve, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.setenv("ROBOSR_TEST_KEY", "sk-test-1234567890abcdef")
+    server = serve(lambda body, n: sse("END"))
+    llm(server, api_key_env="ROBOSR_TEST_KEY", seed=5).complete(HI)
     _, headers, body = server.requests[0]
-    assert headers["Authorization"] == "Bearer sk-test-123" and body["seed"] == 5
+    assert {k.lower(): v for k, v in headers.items()}["authorization"] == "Bearer sk-test-1234567890abcdef" and body["seed"] == 5
+
+
+def test_feedback_shows_the_refused_reply_and_the_reason(serve) -> None:  # type: ignore[no-untyped-def]
+    task = SAMPLE[61]  # the lid box is closed: moving a cube in first is refused
+    server = serve(planner_backend(task, first="move red_cube1 in blue_lid_box"))
+    rec = run_episode(task, llm(server), mode="feedback")
+    assert rec.steps[0].status is StepStatus.REFUSED and rec.official_success
+    msgs = server.requests[1][2]["messages"]
+    assert [m["role"] for m in msgs] == ["system", "user", "user", "assistant", "user"]
+    assert msgs[3]["content"] == "Action: move red_cube1 in blue_lid_box"
+    last = msgs[4]["content"]
+    assert last.startswith("The command 'move red_cube1 in blue_lid_box' was not executed: rule 8")
+    assert not last.rstrip().endswith(("END", "END'", "END'."))
+
+
+def test_an_unreadable_reply_is_shown_back_without_ending_on_a_quotable_end(serve) -> None:  # type: ignore[no-untyped-def]
+    task = SAMPLE[1]
+    server = serve(lambda body, n: sse("I would move the cube") if n == 1 else sse("Action: END"))
+    rec = run_episode(task, llm(server), mode="feedback")
+    assert rec.steps[0].status is StepStatus.UNPARSEABLE and rec.end_reason is EndReason.AGENT_END
+    msgs = server.requests[1][2]["messages"]
+    assert msgs[3] == {"role": "assistant", "content": "I would move the cube"}
+    assert msgs[4]["content"].startswith("Your previous reply was not executed: ")
+    assert msgs[4]["content"].splitlines()[-1] == "Reply with the next step as one line 'Action: <command>'."
 
 
 def test_robosr_prompt_in_feedback_mode_sees_refusals_and_history(serve) -> None:  # type: ignore[no-untyped-def]
-    task = SAMPLE[61]  # the lid box is closed: moving a cube in first is refused
+    task = SAMPLE[61]
     server = serve(planner_backend(task, first="move red_cube1 in blue_lid_box"))
-    agent = build_agent("llm", base_url=server.url, model="m", prompt="robosr")
-    rec = run_episode(task, agent, mode="feedback")
+    rec = run_episode(task, llm(server, prompt="robosr"), mode="feedback")
     assert rec.steps[0].status is StepStatus.REFUSED and rec.official_success
     second = server.requests[1][2]["messages"]
     assert second[0]["content"] == ROBOSR_SYSTEM and "Last command refused: rule 8" in second[1]["content"]
-    later = server.requests[3][2]["messages"][1]["content"]
-    assert "Done: open blue_lid_box" in later
+    assert "Done: open blue_lid_box" in server.requests[3][2]["messages"][1]["content"]
 
 
-def test_reference_prompt_passes_refusals_as_an_extra_message(serve) -> None:  # type: ignore[no-untyped-def]
-    task = SAMPLE[61]
-    server = serve(planner_backend(task, first="move red_cube1 in blue_lid_box"))
-    rec = run_episode(task, build_agent("llm", base_url=server.url, model="m"), mode="feedback")
-    assert rec.official_success
-    msgs = server.requests[1][2]["messages"]
-    assert len(msgs) == 4 and msgs[3]["content"].startswith("The previous action 'move red_cube1 in blue_lid_box' "
-                                                            "was refused: rule 8")
+def test_few_shot_examples_from_a_file(serve, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    shots = tmp_path / "shots.json"
+    shots.write_text(json.dumps([{"user": "put a in b", "assistant": "Action: move a in b"}]))
+    server = serve(lambda body, n: sse("Action: END"))
+    agent = llm(server, few_shot=str(shots))
+    task = SAMPLE[1]
+    agent.act(Observation(task.id, task.instruction, task.graph, 0, "reference"))
+    msgs = server.requests[0][2]["messages"]
+    assert [m["role"] for m in msgs] == ["system", "user", "assistant", "user", "user"]
+    assert msgs[2]["content"] == "Action: move a in b"
+    assert agent.config.settings()["few_shot"]["examples"] == 1
+    for bad, why in (("[]", "list of 1"), ('[{"user": "x"}]', "exactly"), ("{", "not valid JSON")):
+        shots.write_text(bad)
+        with pytest.raises(ConfigError, match=why):
+            llm(server, few_shot=str(shots))
+    with pytest.raises(ConfigError, match="no file"):
+        llm(server, few_shot=str(tmp_path / "missing.json"))
 
 
 def test_think_blocks_are_stripped_before_the_command_is_read(serve) -> None:  # type: ignore[no-untyped-def]
-    from robosr.agents.base import Observation
-
     task = SAMPLE[1]
     text = "<think>maybe\nAction: move red_cube1 in red_cube2\n</think>\nAction: move red_cube1 in blue_box"
-    server = serve(lambda body, n: (200, completion(text), 0.0))
+    server = serve(lambda body, n: sse(text))
     obs = Observation(task.id, task.instruction, task.graph, 0, "reference")
-    assert build_agent("llm", base_url=server.url, model="m").act(obs) == "\nAction: move red_cube1 in blue_box"
-    raw = build_agent("llm", base_url=server.url, model="m", strip_think=False).act(obs)
-    assert raw == text
-    rec = run_episode(task, build_agent("llm", base_url=server.url, model="m"), max_steps=1)
-    assert rec.steps[0].command == "move red_cube1 in blue_box" and rec.end_reason is EndReason.STEP_LIMIT
+    assert llm(server).act(obs) == "\nAction: move red_cube1 in blue_box"
+    assert llm(server, strip_think=False).act(obs) == text
 
 
-def test_config_validation() -> None:
+def test_config_validation(tmp_path: Path) -> None:
     assert "llm" in AGENTS and not AGENTS.get("llm").privileged
-    with pytest.raises(ConfigError, match="model"):
-        build_agent("llm")
-    with pytest.raises(ConfigError, match="prompt"):
-        build_agent("llm", model="m", prompt="chatty")
-    with pytest.raises(ConfigError, match="base_url"):
-        build_agent("llm", model="m", base_url="localhost:8000")
-    with pytest.raises(ConfigError, match="retries"):
-        build_agent("llm", model="m", retries=-1)
+    for opts, why in (({}, "model"), ({"model": "m", "prompt": "chatty"}, "prompt"),
+                      ({"model": "m", "base_url": "localhost:8000"}, "base_url"),
+                      ({"model": "m", "retries": -1}, "retries"), ({"model": "m", "deadline": 0.0}, "deadline"),
+                      ({"model": "m", "sampling": "hot"}, "sampling must be one of"),
+                      ({"model": "m", "temperature": 3.0}, "temperature"), ({"model": "m", "top_k": 0}, "top_k"),
+                      ({"model": "m", "extra_body": "[1]"}, "JSON object"),
+                      ({"model": "m", "extra_body": '{"stream": false}'}, "override")):
+        with pytest.raises(ConfigError, match=why):
+            build_agent("llm", **opts)
 
 
-def test_extra_body_reaches_the_server_and_is_validated(serve) -> None:  # type: ignore[no-untyped-def]
-    server = serve(lambda body, n: (200, completion("END"), 0.0))
-    extra = '{"chat_template_kwargs": {"enable_thinking": false}}'
-    build_agent("llm", base_url=server.url, model="m", extra_body=extra).complete([{"role": "user", "content": "x"}])
-    assert server.requests[0][2]["chat_template_kwargs"] == {"enable_thinking": False}
-    with pytest.raises(ConfigError, match="JSON object"):
-        build_agent("llm", model="m", extra_body="[1]")
-    with pytest.raises(ConfigError, match="override"):
-        build_agent("llm", model="m", extra_body='{"model": "other"}')
+def test_a_missing_openai_package_is_a_clear_error(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import sys
+
+    monkeypatch.setitem(sys.modules, "openai", None)
+    with pytest.raises(ConfigError, match=r"pip install 'robosr\[llm\]'"):
+        build_agent("llm", model="m")
+
+
+# -- endpoint fault suite --------------------------------------------------------------------
+def test_500_is_retried_then_succeeds(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(500, {"error": "overloaded"}) if n <= 2 else sse("Action: END"))
+    agent = llm(server, retries=3)
+    assert agent.complete(HI) == "Action: END" and agent.calls == 3 and len(server.requests) == 3
+
+
+def test_429_honours_retry_after(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(429, {"error": {"message": "slow down"}}, {"Retry-After": "0.6"})
+                   if n == 1 else sse("Action: END"))
+    assert llm(server, retries=2).complete(HI) == "Action: END"
+    assert server.times[1] - server.times[0] >= 0.55  # the client's own backoff would be <= 0.5 s
+
+
+def test_5xx_and_429_after_retries_are_infrastructure(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(503, {"error": "still warming up"}, {"Retry-After": "0.01"}))
+    agent = llm(server, retries=2)
+    with pytest.raises(InfrastructureError, match=r"HTTP 503 .*still warming up.*gave up after 3 attempts"):
+        agent.complete(HI)
+    assert agent.calls == 3
+    server = serve(lambda body, n: Reply(429, {"error": "quota"}, {"Retry-After": "0.01"}))
+    with pytest.raises(InfrastructureError, match="HTTP 429"):
+        llm(server, retries=1).complete(HI)
+
+
+@pytest.mark.parametrize(("status", "hint"), [(400, "rejected"), (401, "API key"), (403, "may not use"),
+                                              (404, "base_url")])
+def test_client_errors_stop_the_run_at_once(serve, status: int, hint: str) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(status, {"error": {"message": f"nope {status}"}}))
+    agent = llm(server, retries=5)
+    with pytest.raises(EndpointConfigError, match=rf"HTTP {status} .*nope {status}.*{hint}"):
+        agent.complete(HI)
+    assert agent.calls == 1
+    with pytest.raises(EndpointConfigError):  # out of the episode, not into a record
+        run_episode(SAMPLE[1], agent)
+
+
+def test_hang_is_bounded_by_the_timeout(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(hang=30.0))
+    t0 = time.monotonic()
+    with pytest.raises(InfrastructureError, match=r"sent nothing for 0.3 s.*gave up after 2 attempts"):
+        llm(server, timeout=0.3, retries=1).complete(HI)
+    assert time.monotonic() - t0 < 3.0
+
+
+def test_trickle_is_cut_by_the_wall_clock_deadline(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(body=completion("Action: END"), trickle=0.02))
+    t0 = time.monotonic()
+    with pytest.raises(InfrastructureError, match=r"within the 0.5 s deadline"):
+        llm(server, timeout=5.0, deadline=0.5).complete(HI)
+    assert time.monotonic() - t0 < 2.0  # the per-chunk timeout (5 s) never fires on a trickle
+
+
+def test_connection_reset_is_infrastructure(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(reset=True))
+    with pytest.raises(InfrastructureError, match="cannot reach"):
+        llm(server, retries=1).complete(HI)
+    assert len(server.requests) == 2
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    dead = build_agent("llm", base_url=f"http://127.0.0.1:{port}/v1", model="m", retries=0)
+    with pytest.raises(InfrastructureError, match="cannot reach"):
+        dead.complete(HI)
+
+
+@pytest.mark.parametrize("body", [b"<html>proxy error</html>", b'{"choices": []}', b"data: {not json}\n\n",
+                                  b'{"object": "list"}'])
+def test_garbage_is_infrastructure(serve, body: bytes) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda b, n: Reply(body=body, content_type="text/html"))
+    with pytest.raises(InfrastructureError, match="chat-completions format"):
+        llm(server).complete(HI)
+
+
+def test_binary_reply_is_a_clear_error(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda b, n: Reply(body=b"\x89PNG\r\n\x1a\n\x00\x00\xff\xfe", content_type="image/png"))
+    with pytest.raises(InfrastructureError, match=r"not UTF-8 text \(binary reply starting b'\\x89PNG"):
+        llm(server).complete(HI)
+
+
+def test_huge_reply_is_capped_and_not_stored(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda b, n: Reply(huge=30_000_000))
+    agent = llm(server, max_reply_bytes=1_000_000)
+    t0 = time.monotonic()
+    rec = run_episode(SAMPLE[1], agent)
+    assert time.monotonic() - t0 < 5.0 and server.sent < 30_000_000
+    assert rec.end_reason is EndReason.INFRASTRUCTURE and "more than 1000000 bytes" in (rec.error or "")
+    assert len(rec.error or "") < 500 and rec.steps[-1].reply == "" and len(rec.steps[-1].message) < 500
+
+
+def test_mid_stream_error_event_is_infrastructure(serve) -> None:  # type: ignore[no-untyped-def]
+    raw = b'data: {"choices": [{"delta": {"content": "Act"}}]}\n\ndata: {"error": {"message": "engine died"}}\n\n'
+    server = serve(lambda b, n: Reply(body=raw, content_type="text/event-stream"))
+    with pytest.raises(InfrastructureError, match=r"mid-stream.*engine died"):
+        llm(server).complete(HI)
+
+
+def test_unusable_content_is_the_agents_failure(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda b, n: Reply(body=completion(None)))
+    rec = run_episode(SAMPLE[1], llm(server))
+    assert rec.end_reason is EndReason.UNPARSEABLE and rec.steps[0].reply == "" and rec.error is None
+
+
+def test_an_endpoint_down_leaves_the_episode_unfinished(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda b, n: Reply(502, "bad gateway", content_type="text/plain"))
+    rec = run_episode(SAMPLE[1], llm(server, retries=0))
+    assert rec.end_reason is EndReason.INFRASTRUCTURE and rec.steps[-1].status is StepStatus.ERROR
+    assert "InfrastructureError: HTTP 502" in (rec.error or "")
+
+
+def test_an_echoed_api_key_is_redacted_from_errors(serve, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.setenv("ROBOSR_TEST_KEY", "plainsecretvalue42")
+
+    def echo(body: dict[str, Any], n: int) -> Reply:
+        _, headers, _ = server.requests[-1]
+        return Reply(500, {"error": "bad", "request_headers": headers})
+
+    server = serve(echo)
+    agent = llm(server, api_key_env="ROBOSR_TEST_KEY", retries=0)
+    with pytest.raises(InfrastructureError) as info:
+        agent.complete(HI)
+    assert "HTTP 500" in str(info.value) and "plainsecretvalue42" not in str(info.value)
+    rec = run_episode(SAMPLE[1], agent)
+    assert "plainsecretvalue42" not in json.dumps([rec.error, rec.steps[-1].message])

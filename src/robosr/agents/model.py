@@ -174,7 +174,8 @@ def openai_client(cfg: ModelAgentConfig) -> Any:
 
     options: dict[str, Any] = {"base_url": cfg.base_url, "model": cfg.served_model, "api_key_env": cfg.api_key_env,
                                "temperature": cfg.temperature, "top_p": 1.0, "max_tokens": cfg.max_new_tokens,
-                               "timeout": cfg.timeout_s, "retries": cfg.retries, "prompt": "robosr"}
+                               "timeout": cfg.timeout_s, "retries": cfg.retries, "prompt": "robosr",
+                               "sampling": "none"}
     if cfg.chat_template_kwargs:
         options["extra_body"] = json.dumps({"chat_template_kwargs": dict(cfg.chat_template_kwargs)})
     return LLMConfig(**options).build()

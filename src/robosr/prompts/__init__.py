@@ -96,3 +96,12 @@ def robosr_planning_messages(
 def robosr_action_answer(action: str, reasoning: str | None = None) -> str:
     """The assistant answer format shared by training targets and the agents' parsers."""
     return f"Reasoning: {reasoning}\nAction: {action}" if reasoning else f"Action: {action}"
+
+
+def reference_refusal(reason: str, previous_action: str | None = None) -> str:
+    """The user message after a refused or unreadable reply (feedback/perturb modes; the reference
+    protocol itself has no slot for it).  It follows the model's own reply, and deliberately ends on
+    the command form rather than on a quotable 'Action: END', which small models copy back as a stop."""
+    what = f"The command '{previous_action}'" if previous_action else "Your previous reply"
+    return (f"{what} was not executed: {reason.rstrip('. ')}.\n"
+            "Reply with the next step as one line 'Action: <command>'.")

@@ -1,0 +1,120 @@
+"""A fake OpenAI-compatible server on 127.0.0.1 that misbehaves on demand (the endpoint fault suite).
+
+``FakeServer(respond)`` calls ``respond(body, n)`` for the n-th POST and plays the :class:`Reply`
+it returns: a status, headers and body, optionally after a hang, trickled byte by byte, as a huge
+stream, or cut by a TCP reset.  Every wait is bounded and ends when the server closes, so no test
+can hang on it; handler threads are daemons.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import socket
+import struct
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from typing import Any
+
+
+@dataclass
+class Reply:
+    status: int = 200
+    body: Any = None  # dict/list -> JSON; str/bytes as given
+    headers: dict[str, str] = field(default_factory=dict)
+    content_type: str = "application/json"
+    hang: float = 0.0  # seconds of silence before anything is sent
+    trickle: float = 0.0  # seconds between single body bytes (headers are sent at once)
+    huge: int = 0  # send this many bytes of body in 64 KiB chunks (no Content-Length)
+    reset: bool = False  # read the request, then close the connection with a TCP RST
+
+
+def completion(content: Any, usage: tuple[int, int] | None = (10, 3)) -> dict[str, Any]:
+    doc: dict[str, Any] = {"id": "x", "object": "chat.completion", "model": "test", "choices": [
+        {"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}]}
+    if usage is not None:
+        doc["usage"] = {"prompt_tokens": usage[0], "completion_tokens": usage[1],
+                        "total_tokens": usage[0] + usage[1]}
+    return doc
+
+
+def sse(content: str, usage: tuple[int, int] | None = (10, 3)) -> Reply:
+    """``content`` as server-sent events, a few characters per chunk, usage in the last event."""
+    events = [{"choices": [{"index": 0, "delta": {"role": "assistant", "content": ""}}]}]
+    events += [{"choices": [{"index": 0, "delta": {"content": content[i:i + 4]}}]} for i in range(0, len(content), 4)]
+    events.append({"choices": [{"index": 0, "delta": {}, "finish_reason": "stop"}]})
+    if usage is not None:
+        events.append({"choices": [], "usage": {"prompt_tokens": usage[0], "completion_tokens": usage[1]}})
+    raw = b": keep-alive\n\n" + b"".join(b"data: " + json.dumps(e).encode() + b"\n\n" for e in events)
+    return Reply(body=raw + b"data: [DONE]\n\n", content_type="text/event-stream")
+
+
+class FakeServer:
+    def __init__(self, respond: Callable[[dict[str, Any], int], Reply]) -> None:
+        self.respond = respond
+        self.requests: list[tuple[str, dict[str, str], dict[str, Any]]] = []
+        self.times: list[float] = []
+        self.stop = threading.Event()
+        self.sent = 0  # body bytes written (huge replies)
+        server = self
+
+        class Handler(BaseHTTPRequestHandler):
+            protocol_version = "HTTP/1.1"
+
+            def do_POST(self) -> None:
+                body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
+                server.requests.append((self.path, dict(self.headers), body))
+                server.times.append(time.monotonic())
+                with contextlib.suppress(OSError):  # the client hung up (BrokenPipe, ConnectionReset)
+                    server.play(self, server.respond(body, len(server.requests)))
+
+            def log_message(self, *args: object) -> None:
+                pass
+
+        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.httpd.daemon_threads = True
+        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
+        self.thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)
+        self.thread.start()
+
+    def play(self, h: BaseHTTPRequestHandler, r: Reply) -> None:
+        if r.hang and self.stop.wait(r.hang):
+            return
+        if r.reset:
+            h.connection.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+            h.connection.close()
+            h.close_connection = True
+            return
+        raw = r.body if isinstance(r.body, bytes) else (
+            r.body.encode() if isinstance(r.body, str) else json.dumps(r.body).encode())
+        h.send_response(r.status)
+        h.send_header("Content-Type", r.content_type)
+        for k, v in r.headers.items():
+            h.send_header(k, v)
+        if r.huge:
+            h.send_header("Connection", "close")
+            h.end_headers()
+            block = (b'{"choices": [{"message": {"content": "' + b"x" * 65536)[:65536]
+            while self.sent < r.huge and not self.stop.is_set():
+                h.wfile.write(block)
+                self.sent += len(block)
+            h.close_connection = True
+            return
+        h.send_header("Content-Length", str(len(raw)))
+        h.end_headers()
+        if r.trickle:
+            for i in range(len(raw)):
+                if self.stop.wait(r.trickle):
+                    return
+                h.wfile.write(raw[i:i + 1])
+                h.wfile.flush()
+        else:
+            h.wfile.write(raw)
+
+    def close(self) -> None:
+        self.stop.set()
+        self.httpd.shutdown()
+        self.httpd.server_close()
