@@ -75,7 +75,7 @@ SAMPLING_PRESETS: dict[str, Sampling] = {
 @AGENTS.register("llm")
 @dataclass(frozen=True, slots=True)
 class LLMConfig(AgentConfig):
-    """Options of the ``llm`` agent (``robosr agents`` lists them; ``-O key=value`` sets them)."""
+    """Any OpenAI-compatible chat-completions endpoint (vLLM, llama.cpp, Ollama, hosted APIs)."""
 
     name: ClassVar[str] = "llm"
     privileged: ClassVar[bool] = False
@@ -93,13 +93,13 @@ class LLMConfig(AgentConfig):
     max_reply_bytes: int = 4_000_000  # a longer reply is cut off (InfrastructureError), never stored
     retries: int = 3  # the client's retries after the first attempt (Retry-After honoured)
     stream: bool = True  # ask for server-sent events (servers that ignore it are read as one JSON reply)
-    prompt: str = "reference"
+    prompt: str = "reference"  # reference (GSR-bench's three messages) or robosr (compact chat format)
     few_shot: str = ""  # JSON file of [{"user": ..., "assistant": ...}] examples after the system message
     seed: int | None = None  # passed to the endpoint when set (vLLM, OpenAI honour it)
     strip_think: bool = True  # drop <think>...</think> blocks (Qwen3, DeepSeek-R1) before the command is read
     # JSON object merged into every request body, for server extensions such as vLLM's
     # '{"chat_template_kwargs": {"enable_thinking": false}}' (a string keeps the config hashable and CLI-friendly)
-    extra_body: str = ""
+    extra_body: str = ""  # JSON object merged into every request body (server extensions)
 
     def resolved_sampling(self) -> Sampling:
         try:

@@ -26,8 +26,10 @@ episode that is not a True Success, first matching rule wins:
    state-independent physical nonsense (``Reason.common_sense``: container
    into container, onto a cube/mug, moving fixed furniture ...), otherwise
    Planning Error (a state-dependent precondition, or an A-B-A repetition);
-2. ``format`` — the reply held no readable command (unparseable);
-3. ``agent_error`` — the agent raised (backend down, bug);
+2. ``format`` — the reply held no command at all (unparseable), or ``grammar`` — it
+   held a command-like line the grammar does not allow (``move all red_cubes into
+   blue_box``, ``Action: pick up the cube``);
+3. ``agent_error`` — the agent raised (a bug; infrastructure failures are not scored);
 4. Goal Understanding Error — a *wrong object* was moved (an object that is not
    a goal subject ended in/on a goal target it was not at initially, or a goal
    subject was moved to a place that is neither a goal target nor the table),
@@ -38,10 +40,16 @@ episode that is not a True Success, first matching rule wins:
 
 ``refusals`` counts every refused command by the same categorisation
 (interesting in ``feedback``/``perturb`` mode where refusals do not end the episode).
+
+Episodes that ended on infrastructure (``EndReason.INFRASTRUCTURE``: the endpoint
+or simulator failed, not the agent) are *unfinished*: :func:`aggregate` leaves
+them out of every score and counts them as ``infrastructure``; the run reports them
+separately and resumes them.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
 from enum import StrEnum
 from typing import Any
@@ -62,7 +70,8 @@ class Failure(StrEnum):
     PLANNING = "planning"
     COMMON_SENSE = "common_sense"
     GOAL_UNDERSTANDING = "goal_understanding"
-    FORMAT = "format"
+    FORMAT = "format"  # no command in the reply
+    GRAMMAR = "grammar"  # a command-like line the grammar does not allow
     AGENT_ERROR = "agent_error"
     BUDGET = "budget"
 
@@ -77,6 +86,20 @@ def _refused(r: EpisodeRecord, s: StepRecord) -> bool:
     if s.status is StepStatus.REFUSED:
         return True
     return s.status is StepStatus.REPEATED and (r.mode is not Mode.REFERENCE or r.end_reason is EndReason.REPETITION)
+_ACTION_LINE = re.compile(r"\baction\s*:\s*(\S.*)$", re.IGNORECASE)
+_VERB_LINE = re.compile(r"^[\s*`>#-]*(?:\d+[.)]\s*)?(?:move|put|place|pick|open|close|take|grab|drop)\b\s+\S",
+                        re.IGNORECASE)
+_END_WORD = re.compile(r"^[\s*`'\".]*end[\s*`'\".!]*$", re.IGNORECASE)
+
+
+def unreadable_category(reply: str) -> Failure:
+    """``grammar`` when an unreadable reply still holds a command-like line (an ``Action:`` payload
+    or a line starting with a manipulation verb), else ``format`` (no command at all)."""
+    for line in reply.splitlines():
+        m = _ACTION_LINE.search(line)
+        if (m and not _END_WORD.match(m.group(1))) or _VERB_LINE.match(line):
+            return Failure.GRAMMAR
+    return Failure.FORMAT
 
 
 def ended_on_invalid(r: EpisodeRecord) -> bool:
@@ -113,20 +136,22 @@ def wrong_objects(r: EpisodeRecord) -> tuple[str, ...]:
 
 
 def failure_category(r: EpisodeRecord) -> Failure | None:
-    """The one failure category of an episode (``None`` for a True Success)."""
-    if episode_class(r) is EpisodeClass.TRUE_SUCCESS:
+    """The one failure category of an episode (``None`` for a True Success, and for an unfinished
+    episode, which is not the agent's to fail)."""
+    if not r.finished or episode_class(r) is EpisodeClass.TRUE_SUCCESS:
         return None
     if ended_on_invalid(r):
         return refusal_category(r.steps[-1])
     if r.end_reason is EndReason.UNPARSEABLE:
-        return Failure.FORMAT
+        return unreadable_category(r.steps[-1].reply) if r.steps else Failure.FORMAT
     if r.end_reason is EndReason.AGENT_ERROR:
         return Failure.AGENT_ERROR
     if wrong_objects(r) or r.end_reason is EndReason.AGENT_END:
         return Failure.GOAL_UNDERSTANDING
     bad = [s for s in r.steps if _refused(r, s) or s.status is StepStatus.UNPARSEABLE]
     if bad:
-        return Failure.FORMAT if bad[-1].status is StepStatus.UNPARSEABLE else refusal_category(bad[-1])
+        return unreadable_category(bad[-1].reply) if bad[-1].status is StepStatus.UNPARSEABLE \
+            else refusal_category(bad[-1])
     return Failure.BUDGET
 
 
@@ -152,14 +177,16 @@ def official_task_progress(records: Iterable[EpisodeRecord]) -> float:
 
 def aggregate(records: Iterable[EpisodeRecord]) -> dict[str, Any]:
     """TP, success, classes, failures and refusals over a group of finished episodes; episodes the
-    machinery failed (``infrastructure``) are counted apart and never scored as the agent's."""
+    machinery failed (``infrastructure``) are counted apart and never scored as the agent's; and the
+    tokens the agent reported."""
     every = list(records)
     rs = [r for r in every if r.finished]
     n = len(rs)
     classes = {c.value: 0 for c in EpisodeClass}
     strict_classes = {c.value: 0 for c in EpisodeClass}
     failures = {f.value: 0 for f in Failure}
-    refusals = {f.value: 0 for f in Failure if f not in (Failure.FORMAT, Failure.AGENT_ERROR, Failure.BUDGET)}
+    refusals = {f.value: 0 for f in Failure
+                if f not in (Failure.FORMAT, Failure.GRAMMAR, Failure.AGENT_ERROR, Failure.BUDGET)}
     for r in rs:
         classes[episode_class(r).value] += 1
         strict_classes[episode_class(r, strict=True).value] += 1
@@ -187,7 +214,26 @@ def aggregate(records: Iterable[EpisodeRecord]) -> dict[str, Any]:
         "mean_attempts": _mean([len(r.steps) for r in rs]),
         "perturbations": sum(len(r.perturbations) for r in rs),
         "end_reasons": {e.value: sum(1 for r in rs if r.end_reason is e) for e in EndReason},
+        "tokens": token_totals(every),
     }
+
+
+def token_totals(records: Iterable[EpisodeRecord]) -> dict[str, int] | None:
+    """Prompt/completion tokens summed over every turn that reported usage (``None``: no turn did).
+    Reads ``step.usage`` (``prompt_tokens``/``completion_tokens``) where the records carry it."""
+    prompt = completion = turns = 0
+    for r in records:
+        for s in r.steps:
+            u = getattr(s, "usage", None)
+            if u is None:
+                continue
+            get = u.get if isinstance(u, dict) else (lambda k, _u=u: getattr(_u, k, 0))
+            prompt += int(get("prompt_tokens") or 0)
+            completion += int(get("completion_tokens") or 0)
+            turns += 1
+    if not turns:
+        return None
+    return {"prompt_tokens": prompt, "completion_tokens": completion, "turns": turns}
 
 
 def _order(keys: Iterable[str], canonical: Sequence[str]) -> list[str]:

@@ -10,6 +10,21 @@ are keyed by seed and task id), so ``workers=K`` gives the same records as
 
 ``run.json`` pins the run's configuration: resuming into a folder that holds
 another configuration is refused instead of mixing results.
+
+Infrastructure (issue 10).  An episode that ended on an
+:class:`~robosr.errors.InfrastructureError` (``EndReason.INFRASTRUCTURE``) is
+recorded but unfinished: it is not scored, and a resume re-runs it from its
+start (deterministic for deterministic agents; an LLM sampled at temperature
+> 0 draws a fresh trajectory, as an uninterrupted run would).  After
+:data:`INFRA_PATIENCE` consecutive unfinished episodes the run stops early
+instead of spending every episode's retries on a dead endpoint; the summary
+counts what is unfinished.  An :class:`~robosr.errors.EndpointConfigError`
+(HTTP 400/401/403/404) stops the run at once; finished episodes are kept.
+
+Secrets.  Everything written (``run.json``, each episode line, the summary)
+passes :func:`robosr.redact.redact_json`, with the values of the environment
+variables that agent options name (``*_env``, e.g. ``api_key_env``) as known
+secrets.
 """
 
 from __future__ import annotations
@@ -18,6 +33,7 @@ import dataclasses
 import hashlib
 import json
 import multiprocessing as mp
+import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -27,8 +43,9 @@ from robosr.agents.base import AGENTS, agent_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
 from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile, run_episode, with_instructions
-from robosr.errors import ConfigError, SchemaError
+from robosr.errors import ConfigError, EndpointConfigError, SchemaError
 from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text
+from robosr.redact import redact, redact_json
 from robosr.world.profiles import Profile
 
 if TYPE_CHECKING:
@@ -38,8 +55,16 @@ RUN_FORMAT = "robosr.bench.run"
 RUN_VERSION = 1
 EPISODES = "episodes.jsonl"
 RUN_FILE = "run.json"
+INFRA_PATIENCE = 3  # consecutive unfinished (infrastructure) episodes before a run stops early
 
 
+def secret_values(options: Mapping[str, Any]) -> tuple[str, ...]:
+    """Values of the environment variables named by ``*_env`` options (API keys): never written."""
+    out = []
+    for k, v in options.items():
+        if k.endswith("_env") and isinstance(v, str) and v and os.environ.get(v):
+            out.append(os.environ[v])
+    return tuple(out)
 
 
 def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, max_steps: int,
@@ -132,6 +157,7 @@ def execute(
     on_episode: Callable[[EpisodeRecord], None] | None = None,
     plots: bool = False,
     profile: Profile | str | None = None,
+    patience: int = INFRA_PATIENCE,
 ) -> dict[str, Any]:
     from robosr.bench.report import build_summary, write_reports
 
@@ -149,43 +175,66 @@ def execute(
         raise ConfigError(f"task ids must be unique to resume runs; duplicated: {dup[:5]}")
     cfg_obj = agent_config(agent_name, agent_options)  # validates the options before any work
     agent_options = dataclasses.asdict(cfg_obj)
+    known = secret_values(agent_options)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions, prof)
-    _check_run_file(out, config)
+    _check_run_file(out, redact_json(config, known))
     episodes_path = out / EPISODES
     wanted = set(ids)
-    # episodes the machinery failed (infrastructure) are re-run: the reference protocol keeps no
-    # history, so re-running from the start replays the same observations exactly
-    done = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted and r.finished}
+    loaded = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted}
+    done = {k: r for k, r in loaded.items() if r.finished}  # unfinished episodes are resumed
     todo = [(t, s) for t, s in with_instructions(tasks, instructions) if (t.id, seed) not in done]
     for r in done.values():
         if on_episode is not None:
             on_episode(r)
     t0 = time.perf_counter()
+    streak: list[EpisodeRecord] = []
+    stopped: str | None = None
 
-    def finish(rec: EpisodeRecord, doc: dict[str, Any]) -> None:
-        append_jsonl(episodes_path, doc)
+    def finish(rec: EpisodeRecord, doc: dict[str, Any]) -> bool:
+        """Record one episode; False when the run should stop (too many unfinished in a row)."""
+        nonlocal stopped
+        append_jsonl(episodes_path, redact_json(doc, known))
         done[(rec.task_id, rec.seed)] = rec
         if on_episode is not None:
             on_episode(rec)
+        if rec.finished:
+            streak.clear()
+            return True
+        streak.append(rec)
+        if len(streak) >= patience:
+            stopped = (f"stopped after {len(streak)} consecutive episodes failed on infrastructure "
+                       f"(last: {(rec.error or '').splitlines()[0] if rec.error else 'unknown'})")
+            return False
+        return True
 
-    if todo and workers == 1:
-        agent = cfg_obj.build()
-        for task, shown in todo:
-            rec = run_episode(task, agent, mode=mode, seed=seed, max_steps=budget, instruction=shown,
-                              perturb_probability=perturb_probability, profile=prof)
-            finish(rec, episode_to_json(rec))
-    elif todo:
-        ctx = mp.get_context("spawn")
-        chunk = max(1, len(todo) // (workers * 4))
-        with ctx.Pool(min(workers, len(todo)), initializer=_init_worker,
-                      initargs=(agent_name, agent_options, mode.value, seed, budget, perturb_probability,
-                                prof.value)) as pool:
-            for doc in pool.imap(_work, todo, chunksize=chunk):
-                finish(episode_from_json(doc, "worker"), doc)
+    try:
+        if todo and workers == 1:
+            agent = cfg_obj.build()
+            for task, shown in todo:
+                rec = run_episode(task, agent, mode=mode, seed=seed, max_steps=budget, instruction=shown,
+                                  perturb_probability=perturb_probability, profile=prof)
+                if not finish(rec, episode_to_json(rec)):
+                    break
+        elif todo:
+            ctx = mp.get_context("spawn")
+            chunk = max(1, len(todo) // (workers * 4))
+            with ctx.Pool(min(workers, len(todo)), initializer=_init_worker,
+                          initargs=(agent_name, agent_options, mode.value, seed, budget, perturb_probability,
+                                    prof.value)) as pool:
+                for doc in pool.imap(_work, todo, chunksize=chunk):
+                    if not finish(episode_from_json(doc, "worker"), doc):
+                        break  # leaving the block terminates the workers
+    except EndpointConfigError as exc:
+        kept = sum(1 for r in done.values() if r.finished)
+        msg = " ".join(redact(str(exc), known).split())
+        raise EndpointConfigError(f"{msg}; the run stopped ({kept} finished episode(s) kept in {episodes_path})") \
+            from None
     wall = time.perf_counter() - t0
-    records = [done[(t.id, seed)] for t in tasks]
-    summary = build_summary(records, config, wall_seconds=wall, workers=workers)
+    records = [done[(t.id, seed)] for t in tasks if (t.id, seed) in done]
+    summary = build_summary(records, config, wall_seconds=wall, workers=workers, total=len(tasks),
+                            stopped=stopped)
+    summary = redact_json(summary, known)
     write_reports(out, summary, plots=plots)
     return summary

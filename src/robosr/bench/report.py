@@ -15,7 +15,7 @@ from typing import Any
 
 from robosr.bench.metrics import CELL_ORDER, Failure, summarise
 from robosr.bench.records import EpisodeRecord
-from robosr.errors import SchemaError, VersionError
+from robosr.errors import RobosrError, SchemaError, VersionError
 from robosr.fsio import atomic_write_json, atomic_write_text
 from robosr.tasks.task import LEVEL_TITLES, LEVELS, SUITES
 
@@ -25,15 +25,54 @@ READABLE_SUMMARY_VERSIONS = (1, 2)  # v1: no profile (robosr semantics)
 PRIVILEGED_MARK = "†"
 
 
+def _agent_config(config: dict[str, Any]) -> Any:
+    from robosr.agents.base import agent_config
+
+    try:
+        return agent_config(str(config["agent"]), config.get("options", {}))
+    except Exception:  # a summary is still written for an agent that is no longer registered
+        return None
+
+
 def run_label(config: dict[str, Any]) -> str:
-    """``planner``, or ``llm:<model>`` when the agent has a model option."""
+    """``planner``; ``llm:<model>`` when the agent has a model option; the agent config's own
+    ``label()`` when it has one (the llm agent: model, prompt and sampling preset)."""
+    cfg = _agent_config(config)
+    label = getattr(cfg, "label", None)
+    if callable(label):
+        return f"{config['agent']}:{label()}"
     model = config.get("options", {}).get("model")
     return f"{config['agent']}:{model}" if model else str(config["agent"])
 
 
+def agent_settings(config: dict[str, Any]) -> dict[str, Any] | None:
+    """What the agent config says about itself for the record (``settings()``: the llm agent's
+    prompt, sampling preset and its values), or None."""
+    settings = getattr(_agent_config(config), "settings", None)
+    if not callable(settings):
+        return None
+    try:
+        out = settings()
+    except RobosrError as exc:  # e.g. a few-shot file removed since the run: say so instead of failing
+        return {"error": str(exc)}
+    return out if isinstance(out, dict) else None
+
+
 def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, wall_seconds: float = 0.0,
-                  workers: int = 1) -> dict[str, Any]:
+                  workers: int = 1, total: int | None = None, stopped: str | None = None) -> dict[str, Any]:
+    """The run's summary; ``total``: the episodes the run was asked for.  Unfinished = total -
+    finished: the infrastructure failures and the episodes never attempted (a run that stopped early).
+    ``overall.task_progress`` is over the finished episodes; ``task_progress_all`` counts every
+    unfinished episode as 0 (``strict_task_progress_all`` likewise)."""
     agg = summarise(records)
+    total = len(records) if total is None else total
+    finished = [r for r in records if r.finished]
+    failed = sorted(r.task_id for r in records if not r.finished)
+    missing = total - len(finished)
+    overall = dict(agg["overall"])
+    defined = sum(1 for r in finished if r.official_progress is not None)
+    overall["task_progress_all"] = overall["task_progress"] * defined / max(1, defined + missing)
+    overall["strict_task_progress_all"] = sum(r.strict_progress for r in finished) / total if total else 0.0
     return {
         "format": SUMMARY_FORMAT,
         "version": SUMMARY_VERSION,
@@ -47,7 +86,11 @@ def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, w
         "cells": agg["cells"],
         "suites": agg["suites"],
         "levels": agg["levels"],
-        "overall": agg["overall"],
+        "overall": overall,
+        "agent_settings": agent_settings(config),
+        "episodes": {"total": total, "finished": len(finished), "unfinished": missing,
+                     "infrastructure": len(failed), "not_attempted": total - len(records),
+                     "unfinished_ids": failed[:50], "stopped": stopped},
         "timing": {
             "episodes": len(records),
             "wall_seconds_this_invocation": wall_seconds,
@@ -109,6 +152,7 @@ def markdown_table(summaries: Sequence[dict[str, Any]], *, key: str = "task_prog
 
 def table_document(summaries: Sequence[dict[str, Any]], runs: Sequence[str] | None = None) -> str:
     parts = ["# Task Progress (official GSR-bench judges)\n", markdown_table(summaries, runs=runs),
+             *incomplete_notes(summaries, runs),
              f"\n{PRIVILEGED_MARK} privileged: the agent sees the evaluator's goal (an upper bound, not an "
              "instruction follower). TP = mean progress, SR = True Success rate.\n",
              "\n# Strict Task Progress (evaluator goal checked exactly)\n",
@@ -124,6 +168,27 @@ def table_document(summaries: Sequence[dict[str, Any]], runs: Sequence[str] | No
         run = f"| {runs[i]} " if runs is not None else ""
         parts.append(f"{run}| {name} | {s['mode']} | " + " | ".join(str(f.get(k, 0)) for k in kinds) + " |\n")
     return "".join(parts)
+
+
+def incomplete_line(summary: dict[str, Any]) -> str | None:
+    """One line when episodes remain unfinished (infrastructure failures), else None."""
+    ep = summary.get("episodes")
+    if not isinstance(ep, dict) or not ep.get("unfinished"):
+        return None
+    o = summary["overall"]
+    return (f"incomplete: {ep['unfinished']} of {ep['total']} episodes unfinished (infrastructure failures or "
+            f"not run); TP {o['task_progress']:.2f} over the {ep['finished']} finished, "
+            f"{o.get('task_progress_all', 0.0):.2f} over all {ep['total']} (unfinished as 0); "
+            "rerun the same command to resume them")
+
+
+def incomplete_notes(summaries: Sequence[dict[str, Any]], runs: Sequence[str] | None) -> list[str]:
+    out = []
+    for i, s in enumerate(summaries):
+        line = incomplete_line(s)
+        if line:
+            out.append(f"\n**{runs[i] if runs is not None else s.get('label', s['agent'])}** {line}\n")
+    return out
 
 
 def write_reports(out: Path, summary: dict[str, Any], *, plots: bool = False) -> list[Path]:

@@ -86,15 +86,19 @@ def bench_gsr(
     workers: Annotated[int, typer.Option("--workers", "-j", help="worker processes")] = 1,
     max_steps: Annotated[Optional[int], typer.Option("--max-steps", help="step budget (default per mode: 14/20/28)")] = None,  # noqa: UP045
     instructions: Annotated[Optional[Path], typer.Option("--instructions", help="JSON: config number -> instruction shown")] = None,  # noqa: UP045
-    agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable)")] = None,  # noqa: UP045
+    agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable); 'robosr agents' lists every agent's options, e.g. llm: model, base_url, sampling=gsr|local|api|none, prompt, few_shot, timeout, deadline")] = None,  # noqa: UP045
     perturb_p: Annotated[float, typer.Option("--perturb-p", help="perturbation probability per turn")] = 0.3,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
 ) -> None:
-    """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl."""
+    """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
+
+    Episodes cut short by the infrastructure (endpoint down, timeouts) are not scored: they are reported
+    as unfinished, re-run by the same command, and the exit code is 3 while any remain. An endpoint that
+    rejects the request (HTTP 400/401/403/404) stops the run with a one-line error (exit 2)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from robosr.bench.records import EpisodeRecord
-    from robosr.bench.report import table_document
+    from robosr.bench.report import incomplete_line, table_document
     from robosr.bench.runner import run_benchmark
     from robosr.errors import ConfigError
 
@@ -129,13 +133,20 @@ def bench_gsr(
         tp_sum = 0.0
         seen = 0
 
+        unfinished = 0
+
         def on_episode(rec: EpisodeRecord) -> None:
-            nonlocal tp_sum, seen, errors
+            nonlocal tp_sum, seen, errors, unfinished
+            if not rec.finished:
+                unfinished += 1
+                progress.update(bar, advance=1, status=f"TP {tp_sum / max(seen, 1):.3f}, {unfinished} unfinished")
+                return
             if rec.official_progress is not None:
                 seen += 1
                 tp_sum += rec.official_progress
             errors += rec.error is not None
-            progress.update(bar, advance=1, status=f"TP {tp_sum / max(1, seen):.3f}")
+            tail = f", {unfinished} unfinished" if unfinished else ""
+            progress.update(bar, advance=1, status=f"TP {tp_sum / max(1, seen):.3f}{tail}")
 
         summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
                                 instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
@@ -148,6 +159,12 @@ def bench_gsr(
 
     report = write_report(out)
     typer.echo(f"report: {report} (open in a browser: {report.resolve().as_uri()})")
+    line = incomplete_line(summary)
+    if line:
+        stopped = summary["episodes"].get("stopped")
+        typer.echo(f"{stopped}\n" if stopped else "", err=True, nl=False)
+        typer.echo(line, err=True)
+        raise typer.Exit(code=3)
 
 
 @bench_app.command("compare")
