@@ -15,6 +15,7 @@ a JSON-like document.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Iterable
 from typing import Any
@@ -26,7 +27,7 @@ _PATTERNS: tuple[tuple[re.Pattern[str], str], ...] = (
     # scheme://user:password@host  and  scheme://token@host
     (re.compile(r"(\b[a-zA-Z][a-zA-Z0-9+.-]*://)[^\s/@\"'\\<>\[\]]+@"), rf"\1{REDACTED}@"),
     # Authorization: Bearer xyz / "authorization": "Basic xyz" (scheme kept)
-    (re.compile(r"(\b(?:proxy-)?authorization[\"']?\s*[:=]\s*[\"']?(?:(?:bearer|basic|token|digest)\s+)?)" + _V,
+    (re.compile(r"(\b(?:proxy-)?authorization[\"']?\s*[:=]\s*[\"']?(?:(?:bearer|basic|token|digest)\s+)?+)" + _V,
                 re.IGNORECASE), rf"\1{REDACTED}"),
     (re.compile(r"(\bBearer\s+)(?!\[REDACTED\])[A-Za-z0-9._~+/=-]{4,}"), rf"\1{REDACTED}"),
     # ?api_key=..., &access_token=..., &sig=... (query strings and form bodies)
@@ -40,7 +41,15 @@ _PATTERNS: tuple[tuple[re.Pattern[str], str], ...] = (
     (re.compile(r"\b(?:sk-(?:proj-|ant-)?[A-Za-z0-9_-]{16,}|hf_[A-Za-z0-9]{16,}|gh[pousr]_[A-Za-z0-9]{20,}|"
                 r"AKIA[0-9A-Z]{16}|xox[abprs]-[A-Za-z0-9-]{10,})"), REDACTED),
 )
-_TRIGGERS = ("://", "uthorization", "UTHORIZATION", "Bearer", "=", ":", "sk-", "hf_", "gh", "AKIA", "xox")
+# cheap substring checks (on the lower-cased text) decide whether any pattern can apply: most strings
+# of a run, and whole episode documents, hold no secret
+_HINTS = ("://", "authorization", "bearer", "key", "token", "secret", "passw", "pwd", "sig", "credential", "auth",
+          "sk-", "hf_", "ghp_", "gho_", "ghu_", "ghs_", "ghr_", "akia", "xox")
+
+
+def _may_hold_secret(text: str) -> bool:
+    low = text.lower()
+    return any(h in low for h in _HINTS)
 
 
 def redact(text: str, known: Iterable[str] = ()) -> str:
@@ -49,7 +58,7 @@ def redact(text: str, known: Iterable[str] = ()) -> str:
     for value in known:
         if len(value) >= 4 and value in text:
             text = text.replace(value, REDACTED)
-    if not any(t in text for t in _TRIGGERS):
+    if not _may_hold_secret(text):
         return text
     for pattern, repl in _PATTERNS:
         text = pattern.sub(repl, text)
@@ -57,9 +66,16 @@ def redact(text: str, known: Iterable[str] = ()) -> str:
 
 
 def redact_json(doc: Any, known: Iterable[str] = ()) -> Any:
-    """A copy of a JSON-like document (dicts, lists, strings, scalars) with :func:`redact` applied to
-    every string value (keys are names, not secrets, and are kept)."""
+    """A JSON-like document (dicts, lists, strings, scalars) with :func:`redact` applied to every
+    string value (keys are names, not secrets, and are kept): a copy, or ``doc`` itself when nothing
+    in it can be a secret."""
     values = tuple(v for v in known if len(v) >= 4)
+    try:  # fast path: one search over the whole document's text (episodes are mostly scene strings)
+        blob = json.dumps(doc, ensure_ascii=False)
+    except (TypeError, ValueError):
+        blob = None
+    if blob is not None and not _may_hold_secret(blob) and not any(v in blob for v in values):
+        return doc
 
     def walk(x: Any) -> Any:
         if isinstance(x, str):
