@@ -215,6 +215,14 @@ def test_429_honours_retry_after(serve) -> None:  # type: ignore[no-untyped-def]
     assert server.times[1] - server.times[0] >= 0.55  # the client's own backoff would be <= 0.5 s
 
 
+def test_a_retry_after_past_the_deadline_is_not_waited_for(serve) -> None:  # type: ignore[no-untyped-def]
+    server = serve(lambda body, n: Reply(429, {"error": "later"}, {"Retry-After": "30"}))
+    t0 = time.monotonic()
+    with pytest.raises(InfrastructureError, match=r"HTTP 429.*in 30 s \(retry-after\).*1 s deadline"):
+        llm(server, retries=3, deadline=1.0).complete(HI)
+    assert time.monotonic() - t0 < 1.0 and len(server.requests) == 1
+
+
 def test_5xx_and_429_after_retries_are_infrastructure(serve) -> None:  # type: ignore[no-untyped-def]
     server = serve(lambda body, n: Reply(503, {"error": "still warming up"}, {"Retry-After": "0.01"}))
     agent = llm(server, retries=2)

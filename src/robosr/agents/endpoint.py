@@ -5,7 +5,10 @@ and 5xx, honouring ``Retry-After``); its ``timeout`` bounds each silence
 (connect, first byte, the gap between two chunks) but restarts on every chunk,
 so a trickling server could hold a turn indefinitely.  The body is therefore
 read here, chunk by chunk, under a wall-clock ``deadline`` for the whole call
-and a byte cap (a 30 MB reply is cut off, never stored).  Replies may be
+and a byte cap (a 30 MB reply is cut off, never stored); a retry whose wait
+would end past the deadline is cancelled.  A turn thus lasts at most about
+``deadline + timeout`` (an attempt started before the deadline may stay silent
+for up to ``timeout``).  Replies may be
 server-sent events (``stream=True``, what vLLM, llama.cpp and Ollama send) or
 one JSON document (servers that ignore ``stream``); both are parsed.
 
@@ -91,12 +94,22 @@ class Endpoint:
         self.max_bytes = max_bytes
         self._attempts = 0
         self._known = (api_key,) if api_key else ()
+        self._t0 = 0.0
+        self._cut: Any = None  # the retry that the deadline cancelled
         self.client = openai.OpenAI(
             api_key=api_key or "unused", base_url=self.base_url, timeout=timeout, max_retries=retries,
-            default_query=query or None, on_call_finished=self._finished,
+            default_query=query or None, on_call_finished=self._finished, on_retry=self._retrying,
         )
         self.retries = retries
         self.timeout = timeout
+
+    def _retrying(self, event: Any) -> None:
+        """Cancel a retry whose wait (``Retry-After`` or backoff) would end past the deadline."""
+        import concurrent.futures
+
+        if time.monotonic() - self._t0 + float(event.planned_delay) > self.deadline:
+            self._cut = event
+            raise concurrent.futures.CancelledError  # the one exception the client lets an observer raise
 
     def _finished(self, event: Any) -> None:
         self._attempts = int(getattr(event, "attempts_sent", 1))
@@ -119,14 +132,26 @@ class Endpoint:
             kwargs["stream"] = True
             kwargs["stream_options"] = {"include_usage": True}
         headers = None if self.api_key else {"Authorization": openai.omit}
-        t0 = time.monotonic()
+        import concurrent.futures
+
+        t0 = self._t0 = time.monotonic()
         self._attempts = 0
+        self._cut = None
         try:
             with self.client.chat.completions.with_streaming_response.create(
                 **kwargs, extra_body=extra or None, extra_headers=headers, timeout=min(self.timeout, self.deadline),
             ) as resp:
                 raw = self._read(resp, t0)
                 ctype = str(resp.headers.get("content-type", ""))
+        except concurrent.futures.CancelledError:
+            cut = self._cut
+            if cut is None:
+                raise
+            what = f"HTTP {cut.status_code}" if cut.status_code else str(cut.reason)
+            raise InfrastructureError(
+                f"{self.shown_url} failed ({what}) and the next retry, in {float(cut.planned_delay):.3g} s "
+                f"({cut.delay_source}), would pass the {self.deadline:g} s deadline; "
+                f"gave up after {cut.attempt} attempt{'s' if cut.attempt != 1 else ''}") from None
         except openai.APIStatusError as exc:
             raise self._status_error(exc) from None
         except openai.APITimeoutError:
