@@ -18,12 +18,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robosr.agents.base import build_agent  # noqa: E402
-from robosr.bench.records import episode_to_json  # noqa: E402
-from robosr.bench.runner import run_episode  # noqa: E402
-from robosr.errors import RobosrError  # noqa: E402
-from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path  # noqa: E402
-from tests.agents.fake_openai import FakeServer, Reply, completion, sse  # noqa: E402
+from tests.agents.fake_openai import FakeServer, Reply, completion, sse
+
+from robosr.agents.base import build_agent
+from robosr.bench.records import episode_to_json
+from robosr.bench.runner import run_episode
+from robosr.errors import RobosrError
+from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 
 FAULTS = {
     "ok (sse)": lambda body, n: sse("Action: END"),

@@ -17,7 +17,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from robosr.planning.search import plan_graph
+from robosr.schema.wire import from_wire
+
+if TYPE_CHECKING:
+    from robosr.tasks.task import Task
 
 
 @dataclass
@@ -30,6 +36,9 @@ class Reply:
     trickle: float = 0.0  # seconds between single body bytes (headers are sent at once)
     huge: int = 0  # send this many bytes of body in 64 KiB chunks (no Content-Length)
     reset: bool = False  # read the request, then close the connection with a TCP RST
+
+
+Respond = Callable[[dict[str, Any], int], "Reply"]
 
 
 def completion(content: Any, usage: tuple[int, int] | None = (10, 3)) -> dict[str, Any]:
@@ -118,3 +127,28 @@ class FakeServer:
         self.stop.set()
         self.httpd.shutdown()
         self.httpd.server_close()
+
+
+def planner_backend(task: Task, *, first: str | None = None, stream: bool = True) -> Respond:
+    """Reads the scene graph out of the prompt and answers the planner's next command (or END)."""
+
+    def respond(body: dict[str, Any], n: int) -> Reply:
+        if first is not None and n == 1:
+            return sse(f"Action: {first}")
+        text = "\n".join(m["content"] for m in body["messages"] if m["role"] == "user")
+        if "Current scene graph: " in text:
+            doc, _ = json.JSONDecoder().raw_decode(text.rsplit("Current scene graph: ", 1)[1])
+            graph = from_wire(doc["nodes"], doc["edges"])
+        else:  # robosr prompt: replay the executed history
+            from robosr.world.model import apply_command
+
+            graph = task.graph
+            for line in text.splitlines():
+                if line.startswith("Done: "):
+                    for cmd in line[6:].split("; "):
+                        graph = apply_command(graph, cmd).graph
+        result = plan_graph(graph, task.goal, initial=task.graph)
+        answer = "Action: END" if not result.texts else f"Reasoning: next step of the plan\nAction: {result.texts[0]}"
+        return sse(answer) if stream else Reply(body=completion(answer))
+
+    return respond

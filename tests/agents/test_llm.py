@@ -17,12 +17,9 @@ from robosr.agents.endpoint import TokenUsage
 from robosr.bench.records import EndReason, StepStatus
 from robosr.bench.runner import run_episode
 from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
-from robosr.planning.search import plan_graph
 from robosr.prompts import REFERENCE_SYSTEM, ROBOSR_SYSTEM
-from robosr.schema.wire import from_wire
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
-from robosr.tasks.task import Task
-from tests.agents.fake_openai import FakeServer, Reply, completion, sse
+from tests.agents.fake_openai import FakeServer, Reply, completion, planner_backend, sse
 
 pytest.importorskip("openai")
 
@@ -47,31 +44,6 @@ def serve() -> Iterator[Callable[[Respond], FakeServer]]:
 def llm(server: FakeServer, **options: Any) -> Any:
     return build_agent("llm", base_url=server.url, model=options.pop("model", "m"),
                        api_key_env=options.pop("api_key_env", "ROBOSR_TEST_NO_KEY"), **options)
-
-
-def planner_backend(task: Task, *, first: str | None = None, stream: bool = True) -> Respond:
-    """Reads the scene graph out of the prompt and answers the planner's next command (or END)."""
-
-    def respond(body: dict[str, Any], n: int) -> Reply:
-        if first is not None and n == 1:
-            return sse(f"Action: {first}")
-        text = "\n".join(m["content"] for m in body["messages"] if m["role"] == "user")
-        if "Current scene graph: " in text:
-            doc, _ = json.JSONDecoder().raw_decode(text.rsplit("Current scene graph: ", 1)[1])
-            graph = from_wire(doc["nodes"], doc["edges"])
-        else:  # robosr prompt: replay the executed history
-            from robosr.world.model import apply_command
-
-            graph = task.graph
-            for line in text.splitlines():
-                if line.startswith("Done: "):
-                    for cmd in line[6:].split("; "):
-                        graph = apply_command(graph, cmd).graph
-        result = plan_graph(graph, task.goal, initial=task.graph)
-        answer = "Action: END" if not result.texts else f"Reasoning: next step of the plan\nAction: {result.texts[0]}"
-        return sse(answer) if stream else Reply(body=completion(answer))
-
-    return respond
 
 
 # -- protocol --------------------------------------------------------------------------------

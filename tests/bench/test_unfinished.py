@@ -192,3 +192,41 @@ def test_summary_records_the_llm_preset_and_label(tmp_path: Path) -> None:
     assert st["sampling_values"] == {"temperature": 1.0, "top_p": 0.9, "top_k": 5, "max_tokens": 2048,
                                      "thinking": False}
     assert json.loads((tmp_path / "summary.json").read_text())["agent_settings"] == st
+
+
+def test_resume_continues_from_the_failed_turn_exactly(tmp_path: Path) -> None:
+    from tests.agents.fake_openai import FakeServer, Reply, planner_backend
+
+    pytest.importorskip("openai")
+    task = next(t for t in SAMPLE if t.number == 61)  # a 3+-step plan
+    plan = planner_backend(task)
+    down = {"on": True}
+
+    def respond(body: dict[str, Any], n: int) -> Reply:
+        if n == 3 and down["on"]:
+            return Reply(503, {"error": "overloaded"})
+        return plan(body, n)
+
+    server = FakeServer(respond)
+    options = {"model": "m", "base_url": server.url, "retries": 0}
+    try:
+        s1 = run_benchmark([task], "llm", options, out_dir=tmp_path / "run")
+        first = load_episodes(tmp_path / "run" / EPISODES)[-1]
+        assert s1["episodes"]["unfinished"] == 1 and len(first.steps) == 3
+        assert [s.status for s in first.steps] == [StepStatus.EXECUTED, StepStatus.EXECUTED, StepStatus.ERROR]
+        down["on"] = False
+        asked = len(server.requests)
+        s2 = run_benchmark([task], "llm", options, out_dir=tmp_path / "run")
+        resumed = load_episodes(tmp_path / "run" / EPISODES)[-1]
+        # only the failed turn and the ones after it were asked again, from the recorded observation
+        assert len(server.requests) - asked == len(resumed.steps) - 2
+        again = server.requests[asked][2]["messages"][1]["content"]
+        assert again == server.requests[2][2]["messages"][1]["content"]
+        assert resumed.steps[:2] == first.steps[:2] and resumed.official_success
+        assert s2["episodes"]["unfinished"] == 0
+        fresh = run_benchmark([task], "llm", options, out_dir=tmp_path / "fresh")
+        ref = load_episodes(tmp_path / "fresh" / EPISODES)[-1]
+        assert [(s.command, s.status) for s in ref.steps] == [(s.command, s.status) for s in resumed.steps]
+        assert fresh["overall"]["task_progress"] == s2["overall"]["task_progress"]
+    finally:
+        server.close()

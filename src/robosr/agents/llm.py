@@ -249,6 +249,11 @@ class LLMAgent:
             msgs = msgs[:1] + shots + msgs[1:]
         return msgs
 
+    def replay(self, obs: Observation, reply: str) -> None:
+        """A resumed episode answers this turn with the recorded ``reply`` (robosr.bench.resume):
+        remember it as if this agent had sent it (the next refusal shows it back)."""
+        self._last_reply = reply
+
     def act(self, obs: Observation) -> str:
         reply = self.complete(self.messages(obs))
         if self.config.strip_think:

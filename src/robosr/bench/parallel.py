@@ -13,9 +13,10 @@ another configuration is refused instead of mixing results.
 
 Infrastructure (issue 10).  An episode that ended on an
 :class:`~robosr.errors.InfrastructureError` (``EndReason.INFRASTRUCTURE``) is
-recorded but unfinished: it is not scored, and a resume re-runs it from its
-start (deterministic for deterministic agents; an LLM sampled at temperature
-> 0 draws a fresh trajectory, as an uninterrupted run would).  After
+recorded but unfinished: it is not scored, and a resume continues it from the
+turn that failed, replaying the recorded replies of the turns before it
+(:mod:`robosr.bench.resume`: exact, no endpoint call repeated) for agents that
+support ``replay``, and re-runs it from the start for the others.  After
 :data:`INFRA_PATIENCE` consecutive unfinished episodes the run stops early
 instead of spending every episode's retries on a dead endpoint; the summary
 counts what is unfinished.  An :class:`~robosr.errors.EndpointConfigError`
@@ -39,9 +40,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from robosr.agents.base import AGENTS, agent_config
+from robosr.agents.base import AGENTS, Agent, agent_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
+from robosr.bench.resume import resume_episode
 from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile, run_episode, with_instructions
 from robosr.errors import ConfigError, EndpointConfigError, SchemaError
 from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text
@@ -132,14 +134,17 @@ def _init_worker(agent: str, options: dict[str, Any], mode: str, seed: int, max_
     _WORKER.update(agent=built, mode=mode, seed=seed, max_steps=max_steps, p=p, profile=profile, error=None)
 
 
-def _work(item: tuple[Task, str | None]) -> dict[str, Any]:
-    task, shown = item
+def _work(item: tuple[Task, str | None, EpisodeRecord | None]) -> dict[str, Any]:
+    task, shown, prior = item
     w = _WORKER
     if w.get("error"):
         raise ConfigError(w["error"])
-    rec = run_episode(task, w["agent"], mode=w["mode"], seed=w["seed"], max_steps=w["max_steps"], instruction=shown,
-                      perturb_probability=w["p"], profile=w["profile"])
-    return episode_to_json(rec)
+
+    def run(agent: Agent) -> EpisodeRecord:
+        return run_episode(task, agent, mode=w["mode"], seed=w["seed"], max_steps=w["max_steps"], instruction=shown,
+                           perturb_probability=w["p"], profile=w["profile"])
+
+    return episode_to_json(resume_episode(run, w["agent"], prior))
 
 
 def execute(
@@ -184,7 +189,8 @@ def execute(
     wanted = set(ids)
     loaded = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted}
     done = {k: r for k, r in loaded.items() if r.finished}  # unfinished episodes are resumed
-    todo = [(t, s) for t, s in with_instructions(tasks, instructions) if (t.id, seed) not in done]
+    todo = [(t, s, loaded.get((t.id, seed))) for t, s in with_instructions(tasks, instructions)
+            if (t.id, seed) not in done]  # an unfinished record comes along: its completed turns are replayed
     for r in done.values():
         if on_episode is not None:
             on_episode(r)
@@ -212,9 +218,13 @@ def execute(
     try:
         if todo and workers == 1:
             agent = cfg_obj.build()
-            for task, shown in todo:
-                rec = run_episode(task, agent, mode=mode, seed=seed, max_steps=budget, instruction=shown,
-                                  perturb_probability=perturb_probability, profile=prof)
+            for task, shown, prior in todo:
+
+                def run(a: Agent, task: Task = task, shown: str | None = shown) -> EpisodeRecord:
+                    return run_episode(task, a, mode=mode, seed=seed, max_steps=budget, instruction=shown,
+                                       perturb_probability=perturb_probability, profile=prof)
+
+                rec = resume_episode(run, agent, prior)
                 if not finish(rec, episode_to_json(rec)):
                     break
         elif todo:
