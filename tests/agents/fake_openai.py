@@ -50,14 +50,14 @@ def completion(content: Any, usage: tuple[int, int] | None = (10, 3)) -> dict[st
     return doc
 
 
-def sse(content: str, usage: tuple[int, int] | None = (10, 3)) -> Reply:
+def sse(content: str, usage: tuple[int, int] | None = (10, 3), *, ascii_only: bool = True) -> Reply:
     """``content`` as server-sent events, a few characters per chunk, usage in the last event."""
     events = [{"choices": [{"index": 0, "delta": {"role": "assistant", "content": ""}}]}]
     events += [{"choices": [{"index": 0, "delta": {"content": content[i:i + 4]}}]} for i in range(0, len(content), 4)]
     events.append({"choices": [{"index": 0, "delta": {}, "finish_reason": "stop"}]})
     if usage is not None:
         events.append({"choices": [], "usage": {"prompt_tokens": usage[0], "completion_tokens": usage[1]}})
-    raw = b": keep-alive\n\n" + b"".join(b"data: " + json.dumps(e).encode() + b"\n\n" for e in events)
+    raw = b": keep-alive\n\n" + b"".join(b"data: " + json.dumps(e, ensure_ascii=ascii_only).encode() + b"\n\n" for e in events)
     return Reply(body=raw + b"data: [DONE]\n\n", content_type="text/event-stream")
 
 

@@ -11,6 +11,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robosr.agents.base import AGENTS, Observation, build_agent
 from robosr.agents.endpoint import TokenUsage
@@ -305,3 +307,20 @@ def test_an_echoed_api_key_is_redacted_from_errors(serve, monkeypatch) -> None: 
     assert "HTTP 500" in str(info.value) and "plainsecretvalue42" not in str(info.value)
     rec = run_episode(SAMPLE[1], agent)
     assert "plainsecretvalue42" not in json.dumps([rec.error, rec.steps[-1].message])
+
+
+@settings(max_examples=100, deadline=None)
+@given(content=st.text(max_size=200), with_usage=st.booleans(), ascii_only=st.booleans())
+def test_event_streams_and_json_replies_give_back_the_content(content: str, with_usage: bool,
+                                                              ascii_only: bool) -> None:
+    from robosr.agents.endpoint import Endpoint
+
+    ep = Endpoint("http://127.0.0.1:9/v1", api_key="", timeout=1.0, deadline=1.0, retries=0, max_bytes=10_000)
+    usage = (5, 2) if with_usage else None
+    raw = sse(content, usage=usage, ascii_only=ascii_only).body
+    expected_usage = TokenUsage(5, 2) if with_usage else None
+    assert ep._parse(raw, "text/event-stream") == (content, expected_usage)
+    doc = json.dumps(completion(content, usage=usage), ensure_ascii=ascii_only).encode()
+    assert ep._parse(doc, "application/json") == (content, expected_usage)
+    assert ep._parse(sse(content + "\u2028\x85", usage=usage, ascii_only=False).body, "text/event-stream")[0] == (
+        content + "\u2028\x85")

@@ -30,6 +30,7 @@ reaches a record.
 from __future__ import annotations
 
 import json
+import re
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -39,6 +40,7 @@ from robosr.redact import redact
 
 _RETRIED_STATUS = frozenset({408, 409, 429})
 _SNIPPET = 300  # characters of an endpoint's body quoted in an error
+_LINES = re.compile(r"\r\n|\r|\n")
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,7 +204,7 @@ class Endpoint:
         hint = {401: "check the API key (api_key_env)", 403: "the key may not use this model",
                 404: "check base_url (it usually ends in /v1) and the model name",
                 400: "the server rejected the request; if it does not accept top_k or chat_template_kwargs, "
-                     "use -O sampling=api"}.get(status, "the server rejected the request")
+                     "use -O sampling=api; if it does not stream, -O stream=false"}.get(status, "the server rejected the request")
         return EndpointConfigError(f"{where} ({hint})")
 
     def _parse(self, raw: bytes, ctype: str) -> tuple[str, TokenUsage | None]:
@@ -241,8 +243,8 @@ class Endpoint:
         parts: list[str] = []
         usage: TokenUsage | None = None
         seen = False
-        for line in text.splitlines():
-            if not line.startswith("data:"):
+        for line in _LINES.split(text):  # SSE lines end in CR, LF or CRLF only (str.splitlines also splits
+            if not line.startswith("data:"):  # on U+2028, U+0085 ... which a model may emit raw in JSON)
                 continue  # comments (': keep-alive'), event names, ids, blank separators
             payload = line[5:].strip()
             if payload == "[DONE]":
