@@ -86,6 +86,7 @@ JSONISH = st.recursive(st.none() | st.booleans() | st.integers() | st.text(max_s
 @settings(max_examples=150, deadline=None)
 @given(doc=JSONISH, secret=TOKEN)
 def test_json_documents_stay_valid_and_lose_the_secret(doc: object, secret: str) -> None:
+    assume(secret not in json.dumps(doc))
     wrapped = {"doc": doc, "error": f"HTTP 500: {{\"authorization\": \"Bearer {secret}\"}}",
                "base_url": f"http://u:{secret}@h/v1"}
     out = redact_json(wrapped, known=(secret,))

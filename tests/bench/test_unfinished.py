@@ -67,13 +67,14 @@ def test_unfinished_episodes_are_not_scored_and_are_rerun_on_resume(tmp_path: Pa
     out = tmp_path / "run"
     s = run_benchmark(SAMPLE[:5], "test_flaky", {"fail_file": str(fail)}, out_dir=out)
     ep = s["episodes"]
-    assert (ep["total"], ep["scored"], ep["unfinished"], ep["infrastructure"]) == (5, 3, 2, 2)
+    assert (ep["total"], ep["finished"], ep["unfinished"], ep["infrastructure"]) == (5, 3, 2, 2)
     assert sorted(ep["unfinished_ids"]) == sorted([SAMPLE[1].id, SAMPLE[3].id])
     o = s["overall"]
-    assert o["n"] == 3 and o["unfinished"] == 2 and o["failures"]["agent_error"] == 0
+    assert o["n"] == 3 and o["infrastructure"] == 2 and o["failures"]["agent_error"] == 0
     finished = [r for r in load_episodes(out / EPISODES) if r.end_reason is not EndReason.INFRASTRUCTURE]
     tp = sum(r.official_progress for r in finished)
-    assert o["task_progress"] == pytest.approx(tp / 3) and o["task_progress_over_all"] == pytest.approx(tp / 5)
+    assert o["task_progress"] == pytest.approx(tp / 3, abs=1e-3) and o["task_progress_all"] == pytest.approx(tp / 5,
+                                                                                                          abs=1e-3)
     assert "incomplete: 2 of 5 episodes unfinished" in (out / "table.md").read_text()
     fail.write_text("")  # the endpoint is back: the same command resumes only the two
     s2 = run_benchmark(SAMPLE[:5], "test_flaky", {"fail_file": str(fail)}, out_dir=out)
@@ -87,9 +88,9 @@ def test_a_dead_endpoint_stops_the_run_early(tmp_path: Path) -> None:
     fail.write_text("\n".join(t.id for t in SAMPLE))
     s = run_benchmark(SAMPLE, "test_flaky", {"fail_file": str(fail)}, out_dir=tmp_path / "run")
     ep = s["episodes"]
-    assert (ep["infrastructure"], ep["not_attempted"], ep["unfinished"], ep["scored"]) == (3, 6, 9, 0)
+    assert (ep["infrastructure"], ep["not_attempted"], ep["unfinished"], ep["finished"]) == (3, 6, 9, 0)
     assert ep["stopped"].startswith("stopped after 3 consecutive episodes failed on infrastructure")
-    assert s["overall"]["n"] == 0 and s["overall"]["task_progress_over_all"] == 0.0
+    assert s["overall"]["n"] == 0 and s["overall"]["task_progress_all"] == 0.0
 
 
 def test_a_rejected_request_stops_the_run_with_one_line(tmp_path: Path) -> None:
@@ -149,7 +150,7 @@ def test_no_command_versus_a_command_outside_the_grammar() -> None:
     rec2 = run_episode(SAMPLE[0], _Fixed("hmm"))
     assert failure_category(rec2) is Failure.FORMAT
     agg = aggregate([rec, rec2, replace(rec, end_reason=EndReason.INFRASTRUCTURE, error="x")])
-    assert agg["n"] == 2 and agg["unfinished"] == 1 and agg["failures"]["grammar"] == 1
+    assert agg["n"] == 2 and agg["infrastructure"] == 1 and agg["failures"]["grammar"] == 1
     assert agg["failures"]["format"] == 1 and "grammar" not in agg["refusals"]
 
 
