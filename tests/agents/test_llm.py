@@ -122,7 +122,14 @@ def test_robosr_prompt_in_feedback_mode_sees_refusals_and_history(serve) -> None
     rec = run_episode(task, llm(server, prompt="robosr"), mode="feedback")
     assert rec.steps[0].status is StepStatus.REFUSED and rec.official_success
     second = server.requests[1][2]["messages"]
-    assert second[0]["content"] == ROBOSR_SYSTEM and "Last command refused: rule 8" in second[1]["content"]
+    assert second[0]["content"] == ROBOSR_SYSTEM and [m["role"] for m in second] == [
+        "system", "user", "assistant", "user"]
+    assert second[2]["content"] == "Action: move red_cube1 in blue_lid_box"
+    assert second[3]["content"].startswith("The command 'move red_cube1 in blue_lid_box' was not executed: rule 8")
+    # without the refused reply at hand (a fresh agent), the compact format's own line carries the reason
+    fresh = llm(server, prompt="robosr").messages(Observation(
+        task.id, task.instruction, task.graph, 0, "feedback", "move red_cube1 in blue_lid_box", False, "rule 8: x"))
+    assert len(fresh) == 2 and "Last command refused: rule 8: x" in fresh[1]["content"]
     assert "Done: open blue_lid_box" in server.requests[3][2]["messages"][1]["content"]
 
 

@@ -232,16 +232,20 @@ class LLMAgent:
         self._last_reply = None
 
     def messages(self, obs: Observation) -> list[Message]:
+        shown_back = bool(obs.feedback) and self._last_reply is not None
         if self.config.prompt == "robosr":
-            msgs = robosr_planning_messages(obs.graph, obs.instruction, obs.history, obs.feedback)
+            # with the refused reply at hand, the refusal follows it as its own turn (as below);
+            # without it, the compact format's own "Last command refused:" line carries the reason
+            msgs = robosr_planning_messages(obs.graph, obs.instruction, obs.history,
+                                            None if shown_back else obs.feedback)
         else:
             answered = obs.previous_ok or obs.previous_status in ("no_effect", "timeout", "repeated")
             prev = obs.previous_action if answered else None
             msgs = reference_messages(obs.graph, obs.instruction, prev, obs.previous_status)
-            if obs.feedback:
-                if self._last_reply is not None:
-                    msgs.append({"role": "assistant", "content": self._last_reply})
-                msgs.append({"role": "user", "content": reference_refusal(obs.feedback, obs.previous_action)})
+        if obs.feedback and (shown_back or self.config.prompt != "robosr"):
+            if shown_back:
+                msgs.append({"role": "assistant", "content": str(self._last_reply)})
+            msgs.append({"role": "user", "content": reference_refusal(obs.feedback, obs.previous_action)})
         if self.examples:
             shots: list[Message] = []
             for user, assistant in self.examples:
