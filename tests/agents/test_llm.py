@@ -3,6 +3,7 @@ the protocol, sampling presets, feedback, and the endpoint fault suite (issue 10
 
 from __future__ import annotations
 
+import functools
 import json
 import socket
 import time
@@ -316,13 +317,19 @@ def test_an_echoed_api_key_is_redacted_from_errors(serve, monkeypatch) -> None: 
     assert "plainsecretvalue42" not in json.dumps([rec.error, rec.steps[-1].message])
 
 
+@functools.cache
+def offline_endpoint() -> Any:
+    """An endpoint object for the parser tests (building the client is the slow part; no request is made)."""
+    from robosr.agents.endpoint import Endpoint
+
+    return Endpoint("http://127.0.0.1:9/v1", api_key="", timeout=1.0, deadline=1.0, retries=0, max_bytes=10_000)
+
+
 @settings(max_examples=100, deadline=None)
 @given(content=st.text(max_size=200), with_usage=st.booleans(), ascii_only=st.booleans())
 def test_event_streams_and_json_replies_give_back_the_content(content: str, with_usage: bool,
                                                               ascii_only: bool) -> None:
-    from robosr.agents.endpoint import Endpoint
-
-    ep = Endpoint("http://127.0.0.1:9/v1", api_key="", timeout=1.0, deadline=1.0, retries=0, max_bytes=10_000)
+    ep = offline_endpoint()
     usage = (5, 2) if with_usage else None
     raw = sse(content, usage=usage, ascii_only=ascii_only).body
     expected_usage = TokenUsage(5, 2) if with_usage else None
@@ -331,3 +338,31 @@ def test_event_streams_and_json_replies_give_back_the_content(content: str, with
     assert ep._parse(doc, "application/json") == (content, expected_usage)
     assert ep._parse(sse(content + "\u2028\x85", usage=usage, ascii_only=False).body, "text/event-stream")[0] == (
         content + "\u2028\x85")
+
+
+JSONISH = st.recursive(st.none() | st.booleans() | st.integers() | st.text(max_size=20),
+                       lambda kids: st.lists(kids, max_size=3) | st.dictionaries(
+                           st.sampled_from(["choices", "message", "content", "delta", "usage", "error", "x"]), kids,
+                           max_size=3), max_leaves=12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(raw=st.one_of(st.binary(max_size=200), JSONISH.map(lambda d: json.dumps(d).encode()),
+                     JSONISH.map(lambda d: b"data: " + json.dumps(d).encode() + b"\n\n")),
+       ctype=st.sampled_from(["application/json", "text/event-stream", "text/html", ""]))
+def test_any_body_is_a_reply_or_an_infrastructure_error(raw: bytes, ctype: str) -> None:
+    ep = offline_endpoint()
+    try:
+        text, usage = ep._parse(raw, ctype)
+    except InfrastructureError as exc:
+        assert len(str(exc)) < 600
+    else:
+        assert isinstance(text, str) and (usage is None or isinstance(usage, TokenUsage))
+
+
+def test_deeply_nested_json_is_an_infrastructure_error() -> None:
+    ep = offline_endpoint()
+    deep = b"[" * 100_000 + b"]" * 100_000
+    for ctype, body in (("application/json", deep), ("text/event-stream", b"data: " + deep + b"\n\n")):
+        with pytest.raises(InfrastructureError, match="chat-completions format"):
+            ep._parse(body, ctype)
