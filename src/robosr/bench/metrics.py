@@ -86,6 +86,8 @@ def _refused(r: EpisodeRecord, s: StepRecord) -> bool:
     if s.status is StepStatus.REFUSED:
         return True
     return s.status is StepStatus.REPEATED and (r.mode is not Mode.REFERENCE or r.end_reason is EndReason.REPETITION)
+
+
 _ACTION_LINE = re.compile(r"\baction\s*:\s*(\S.*)$", re.IGNORECASE)
 _VERB_LINE = re.compile(r"^[\s*`>#-]*(?:\d+[.)]\s*)?(?:move|put|place|pick|open|close|take|grab|drop)\b\s+\S",
                         re.IGNORECASE)
