@@ -88,3 +88,26 @@ def test_machinery_failures_are_infrastructure_not_the_agents() -> None:
         run_episode(tiny_task(), Failing(EndpointConfigError("HTTP 401: bad key")))
     rec = run_episode(tiny_task(), Failing(RuntimeError("bug")))
     assert rec.end_reason is EndReason.AGENT_ERROR and rec.finished
+
+
+class Counting(Scripted):
+    """Reports token usage per turn, as the llm agent does (``last_usage``)."""
+
+    def act(self, obs):  # type: ignore[no-untyped-def]
+        from robosr.agents.endpoint import TokenUsage
+
+        reply = super().act(obs)
+        self.last_usage = TokenUsage(100 + len(self.seen), 5)
+        return reply
+
+
+def test_token_usage_is_recorded_per_turn_and_totalled() -> None:
+    import json
+
+    from robosr.bench.metrics import aggregate
+    from robosr.bench.records import episode_from_json, episode_to_json
+
+    rec = run_episode(tiny_task(), Counting(["move red_cube1 in red_box", "move red_cube2 in red_box", "END"]))
+    assert [s.usage.prompt_tokens for s in rec.steps if s.usage] == [101, 102, 103]
+    assert episode_from_json(json.loads(json.dumps(episode_to_json(rec)))) == rec
+    assert aggregate([rec])["tokens"] == {"prompt_tokens": 306, "completion_tokens": 15, "turns": 3}

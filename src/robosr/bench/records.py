@@ -76,6 +76,14 @@ class Perturbation:
 
 
 @dataclass(frozen=True, slots=True)
+class Usage:
+    """Tokens an endpoint reported for one agent turn."""
+
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+
+
+@dataclass(frozen=True, slots=True)
 class StepRecord:
     """One agent turn: what it saw (GSR wire form), what it said, what happened."""
 
@@ -88,6 +96,7 @@ class StepRecord:
     reason: Reason | None = None
     message: str = ""
     perturbation: Perturbation | None = None  # applied just before this observation
+    usage: Usage | None = None  # tokens of this turn, when the agent's endpoint reported them
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,9 +156,12 @@ def _perturbation_to_json(p: Perturbation | None) -> dict[str, str] | None:
 
 
 def step_to_json(s: StepRecord) -> dict[str, Any]:
-    return {"index": s.index, "nodes": list(s.nodes), "edges": list(s.edges), "reply": s.reply,
-            "command": s.command, "status": s.status.value, "reason": s.reason.value if s.reason else None,
-            "message": s.message, "perturbation": _perturbation_to_json(s.perturbation)}
+    doc = {"index": s.index, "nodes": list(s.nodes), "edges": list(s.edges), "reply": s.reply,
+           "command": s.command, "status": s.status.value, "reason": s.reason.value if s.reason else None,
+           "message": s.message, "perturbation": _perturbation_to_json(s.perturbation)}
+    if s.usage is not None:
+        doc["usage"] = {"prompt_tokens": s.usage.prompt_tokens, "completion_tokens": s.usage.completion_tokens}
+    return doc
 
 
 def episode_to_json(r: EpisodeRecord) -> dict[str, Any]:
@@ -203,8 +215,13 @@ _STEP_KEYS = {"index", "nodes", "edges", "reply", "command", "status", "reason",
 
 
 def step_from_json(doc: Any, path: str) -> StepRecord:
-    d = _check_keys(doc, path, _STEP_KEYS)
+    d = _check_keys(doc, path, _STEP_KEYS, {"usage"})
     pert = d["perturbation"]
+    usage = None
+    if d.get("usage") is not None:
+        u = _check_keys(d["usage"], f"{path}.usage", {"prompt_tokens", "completion_tokens"})
+        usage = Usage(_typed(u, "prompt_tokens", int, f"{path}.usage"),
+                      _typed(u, "completion_tokens", int, f"{path}.usage"))
     perturbation = None
     if pert is not None:
         p = _check_keys(pert, f"{path}.perturbation", {"kind", "command"})
@@ -216,7 +233,7 @@ def step_from_json(doc: Any, path: str) -> StepRecord:
         reply=_typed(d, "reply", str, path), command=_typed(d, "command", str, path, nullable=True),
         status=_enum(StepStatus, _V1_STATUS.get(d["status"], d["status"]), f"{path}.status"),
         reason=None if reason is None else _enum(Reason, reason, f"{path}.reason"),
-        message=_typed(d, "message", str, path), perturbation=perturbation,
+        message=_typed(d, "message", str, path), perturbation=perturbation, usage=usage,
     )
 
 

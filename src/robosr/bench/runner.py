@@ -40,6 +40,7 @@ unfinished, never scored as the agent's, re-run on resume.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import re
 import time
@@ -50,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 from robosr.agents.base import Agent, Observation
 from robosr.bench.env import Outcome as EnvOutcome
 from robosr.bench.perturb import DEFAULT_PROBABILITY, perturb
-from robosr.bench.records import EndReason, EpisodeRecord, Mode, Perturbation, StepRecord, StepStatus
+from robosr.bench.records import EndReason, EpisodeRecord, Mode, Perturbation, StepRecord, StepStatus, Usage
 from robosr.bench.symbolic import SymbolicEnvironment
 from robosr.bench.symbolic import clear_cache as _clear_compiled
 from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
@@ -184,8 +185,8 @@ def resolve_profile(mode: Mode, profile: Profile | str | None) -> Profile:
 class _Run:
     """Mutable state of one episode (the loops below fill it in)."""
 
-    __slots__ = ("agent", "agent_seconds", "budget", "end", "env", "error", "mode", "p", "seed", "shown", "steps",
-                 "task", "visited")
+    __slots__ = ("agent", "agent_seconds", "budget", "end", "env", "error", "mode", "p", "pending_usage", "seed",
+                 "shown", "steps", "task", "visited")
 
     def __init__(self, task: Task, agent: Agent, env: SymbolicEnvironment, mode: Mode, shown: str, budget: int,
                  seed: int, p: float) -> None:
@@ -197,10 +198,18 @@ class _Run:
         self.agent_seconds = 0.0
         self.error: str | None = None
         self.end: EndReason | None = None
+        self.pending_usage: Usage | None = None  # tokens of the last turn, attached to its step record
+
+    def attach_usage(self) -> None:
+        """Put the last turn's token usage on its step record (each turn appends exactly one)."""
+        if self.pending_usage is not None and self.steps:
+            self.steps[-1] = dataclasses.replace(self.steps[-1], usage=self.pending_usage)
+        self.pending_usage = None
 
     def ask(self, obs: Observation, index: int, nodes: tuple[str, ...], edges: tuple[str, ...],
             pert: Perturbation | None) -> str | None:
         """The agent's reply, or ``None`` after recording why there is none (the episode ends)."""
+        self.attach_usage()
         t = time.perf_counter()
         try:
             reply = self.agent.act(obs)
@@ -214,6 +223,10 @@ class _Run:
             self.end = EndReason.INFRASTRUCTURE if isinstance(exc, InfrastructureError) else EndReason.AGENT_ERROR
             return None
         self.agent_seconds += time.perf_counter() - t
+        u = getattr(self.agent, "last_usage", None)
+        if u is not None:
+            self.pending_usage = Usage(int(getattr(u, "prompt_tokens", 0) or 0),
+                                       int(getattr(u, "completion_tokens", 0) or 0))
         if not isinstance(reply, str):
             self.error = f"agent {self.agent.name!r} replied {type(reply).__name__}, expected str"
             self.steps.append(StepRecord(index, nodes, edges, repr(reply), None, StepStatus.ERROR,
@@ -353,6 +366,7 @@ def _robosr_loop(run: _Run) -> None:
 
 
 def _finish(run: _Run, t_start: float, t_score: float) -> EpisodeRecord:
+    run.attach_usage()
     task, agent, env = run.task, run.agent, run.env
     comp = env.comp
     world = comp.world
