@@ -97,3 +97,11 @@ class InfrastructureError(BackendError):
 
 class EndpointConfigError(ConfigError):
     """An endpoint rejected the request itself (HTTP 400/401/403/404): the run stops at once."""
+
+
+class TransportError(InfrastructureError):
+    """A middleware transport (rosbridge WebSocket, ROS 2 node) could not connect, or lost its peer."""
+
+
+class ProtocolError(InfrastructureError):
+    """A peer sent a message that breaks the topic protocol (malformed JSON, wrong type, missing field)."""

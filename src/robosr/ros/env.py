@@ -1,0 +1,292 @@
+"""The agent side of the topic protocol as an :class:`~robosr.bench.env.Environment`.
+
+:class:`RosEnvironment` is what a closed-loop runner drives when the world is a
+simulator or robot behind ``/scene_graph``, ``/task_cmd``, ``/instruction``,
+``/agent_trigger`` and ``/agent_over``.  Like GSR-bench's reference agent it
+validates each command itself (the world model of the task, on the observed
+state) before publishing it: a refused command is never sent.  After a
+command it waits for ``/agent_trigger`` and then for a *fresh, stable* graph:
+
+* fresh — its sender timestamp is not before the command, on the simulator's
+  clock (the offset between the clocks is estimated from the graphs received:
+  ``min(timestamp - receipt time)``), and older messages arriving late are
+  ignored (the newest timestamp wins: duplicated and reordered graphs are
+  harmless);
+* stable — nothing ``(in)hand`` and nothing ``(out)table``.
+
+No trigger within ``trigger_timeout`` is the agent's ``timeout`` outcome
+(``no_effect`` when the fresh graph equals the one before the command) and the
+episode goes on.  The machinery failing is not: a simulator that publishes no
+graph for ``graph_timeout``, a lost connection or a malformed message raise
+:class:`~robosr.errors.InfrastructureError` subclasses naming the fault.
+"""
+
+from __future__ import annotations
+
+import collections
+import contextlib
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from robosr.bench.env import Outcome, StepOutcome
+from robosr.errors import (
+    CommandParseError,
+    ConfigError,
+    InfrastructureError,
+    ProtocolError,
+    SceneGraphError,
+    TransportError,
+    WireFormatError,
+)
+from robosr.ros import protocol as P
+from robosr.schema.graph import SceneGraph
+from robosr.schema.wire import from_wire
+from robosr.world.commands import parse_command
+from robosr.world.model import Outcome as WorldOutcome
+from robosr.world.model import World
+
+if TYPE_CHECKING:
+    from robosr.ros.transport import Transport
+    from robosr.tasks.task import Task
+
+
+@dataclass(frozen=True, slots=True)
+class AgentTiming:
+    """The agent's waits (GSR-bench: 120 s for the trigger, then it reads the graph again after 1 s)."""
+
+    trigger_timeout: float = 120.0
+    graph_timeout: float = 5.0  # no /scene_graph at all for this long: the simulator is gone
+    task_timeout: float = 600.0  # wait for the next /task_cmd
+    post_trigger: float = 0.0
+
+    def __post_init__(self) -> None:
+        for k in ("trigger_timeout", "graph_timeout", "task_timeout"):
+            if getattr(self, k) <= 0:
+                raise ConfigError(f"{k} must be > 0, got {getattr(self, k)}")
+        if self.post_trigger < 0:
+            raise ConfigError(f"post_trigger must be >= 0, got {self.post_trigger}")
+
+
+def _stable(g: P.WireGraph) -> bool:
+    return not any(e.endswith("(in)hand") or "(out)" in e for e in g.edges)
+
+
+class RosEnvironment:
+    """Drives a remote simulator over a :class:`~robosr.ros.transport.Transport`."""
+
+    def __init__(self, transport: Transport, timing: AgentTiming | None = None, *, profile: str = "robosr",
+                 owns_transport: bool = True, clock: Callable[[], float] = time.time) -> None:
+        self.transport = transport
+        self.timing = timing or AgentTiming()
+        self.profile = profile
+        self._owns = owns_transport
+        self._clock = clock
+        self._cv = threading.Condition()
+        self._graph: P.WireGraph | None = None
+        self._graph_seq = 0  # accepted (newest-timestamp) graphs
+        self._last_rx = time.monotonic()
+        self._offset: float | None = None  # sim clock - our clock (ms), lower bound
+        self._tasks: collections.deque[tuple[int | None, str, int]] = collections.deque()
+        self._trigger_seq = 0
+        self._faults: list[str] = []
+        self._task: Task | None = None
+        self._world: World | None = None
+        self._geometry: dict[str, Any] = {}
+        self._initial: P.WireGraph | None = None
+        self._over_sent = True
+        self._pending: tuple[int | None, str, P.WireGraph] | None = None
+        self.latencies: list[float] = []  # seconds from /instruction to the fresh stable graph, per executed command
+        transport.subscribe(P.SCENE_GRAPH, self._on_graph)
+        transport.subscribe(P.TASK_CMD, self._on_task)
+        transport.subscribe(P.AGENT_TRIGGER, self._on_trigger)
+
+    # -- callbacks (transport thread) -------------------------------------------------------
+    def _on_graph(self, data: Any) -> None:
+        rx = self._clock() * 1000.0
+        with self._cv:
+            self._last_rx = time.monotonic()
+            try:
+                g = P.parse_graph_payload(P.check_data(P.SCENE_GRAPH, data))  # type: ignore[arg-type]
+            except ProtocolError as exc:
+                self._faults.append(str(exc))
+                self._cv.notify_all()
+                return
+            off = g.timestamp - rx
+            self._offset = off if self._offset is None else min(self._offset, off)
+            if self._graph is None or g.timestamp >= self._graph.timestamp:
+                self._graph = g
+                self._graph_seq += 1
+            self._cv.notify_all()
+
+    def _on_task(self, data: Any) -> None:
+        with self._cv:
+            try:
+                number, query = P.parse_task_cmd(P.check_data(P.TASK_CMD, data))  # type: ignore[arg-type]
+            except ProtocolError as exc:
+                self._faults.append(str(exc))
+            else:
+                self._tasks.append((number, query, self._graph_seq))
+            self._cv.notify_all()
+
+    def _on_trigger(self, data: Any) -> None:
+        with self._cv:
+            try:
+                if P.check_data(P.AGENT_TRIGGER, data):
+                    self._trigger_seq += 1
+            except ProtocolError as exc:
+                self._faults.append(str(exc))
+            self._cv.notify_all()
+
+    # -- waiting ----------------------------------------------------------------------------
+    def _check(self) -> None:
+        """Raise the first fault (caller holds the lock)."""
+        if self._faults:
+            fault = self._faults.pop(0)
+            raise ProtocolError(f"malformed message from the simulator: {fault}")
+        failure = self.transport.failure
+        if failure is not None:
+            raise TransportError(f"{self.transport.name} transport lost: {failure}")
+        silent = time.monotonic() - self._last_rx
+        if silent > self.timing.graph_timeout:
+            raise InfrastructureError(f"the simulator stopped publishing {P.SCENE_GRAPH}: no message for "
+                                      f"{silent:.1f} s (graph_timeout {self.timing.graph_timeout} s)")
+
+    def _wait_for(self, pred: Callable[[], bool], timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        with self._cv:
+            while True:
+                self._check()
+                if pred():
+                    return True
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cv.wait(min(left, 0.05))
+
+    def wait_task(self, timeout: float | None = None) -> tuple[int | None, str]:
+        """The next ``/task_cmd`` ``(config number, query)``, without consuming it."""
+        if not self._wait_for(lambda: bool(self._tasks), self.timing.task_timeout if timeout is None else timeout):
+            raise InfrastructureError(f"no {P.TASK_CMD} within {self.timing.task_timeout if timeout is None else timeout} s")
+        number, query, _ = self._tasks[0]
+        return number, query
+
+    def latest(self) -> P.WireGraph:
+        with self._cv:
+            if self._graph is None:
+                raise InfrastructureError(f"no {P.SCENE_GRAPH} received yet")
+            return self._graph
+
+    def _graph_of(self, g: P.WireGraph) -> SceneGraph:
+        try:
+            return from_wire(g.nodes, g.edges, geometry=self._geometry)
+        except WireFormatError as exc:
+            raise ProtocolError(f"{P.SCENE_GRAPH}: {exc}") from None
+
+    # -- Environment ------------------------------------------------------------------------
+    def next_task(self, timeout: float | None = None) -> tuple[int | None, str, P.WireGraph]:
+        """Take the next ``/task_cmd`` and the first graph after it: ``(config number, query, graph)``.
+
+        :meth:`reset` then starts that episode (a node that must build the task from
+        what the simulator shows calls this first; a runner that knows its task just calls reset)."""
+        if not self._over_sent:
+            self.end_episode("Episode abandoned by the runner.")
+        self.wait_task(timeout)
+        with self._cv:
+            number, query, seq = self._tasks.popleft()
+        if not self._wait_for(lambda: self._graph_seq > seq, self.timing.graph_timeout):
+            raise InfrastructureError(f"no {P.SCENE_GRAPH} after {P.TASK_CMD} within {self.timing.graph_timeout} s")
+        self._pending = (number, query, self.latest())
+        return self._pending
+
+    def reset(self, task: Task) -> SceneGraph:
+        pending, self._pending = self._pending, None
+        number, query, initial = pending if pending is not None else self.next_task()
+        if task.number is not None and number is not None and number != task.number:
+            raise InfrastructureError(f"the simulator started config {number} ({query!r}) but the runner "
+                                      f"expected config {task.number} ({task.id})")
+        self._task, self._world = task, World(task.graph)
+        self._geometry = {n.id: n.geometry for n in task.graph.nodes if n.geometry is not None}
+        self._initial = initial
+        self._over_sent = False
+        return self._graph_of(initial)
+
+    def observe(self) -> SceneGraph:
+        return self._graph_of(self.latest())
+
+    def _validate(self, command: str, graph: SceneGraph) -> StepOutcome | str:
+        """A refusal/unparseable outcome, or the world model's message for a valid command."""
+        assert self._world is not None
+        try:
+            cmd = parse_command(command)
+        except CommandParseError as exc:
+            return StepOutcome(Outcome.UNPARSEABLE, None, graph, message=str(exc))
+        world = self._world
+        try:
+            state = world.state_of(graph)
+        except SceneGraphError:  # the simulator shows other objects than the task: judge on what it shows
+            world = World(graph)
+            state = world.initial
+        act = world.resolve(cmd)
+        out = act if isinstance(act, WorldOutcome) else world.apply(state, act)
+        if not out.ok:
+            return StepOutcome(Outcome.REFUSED, command, graph, out.reason, out.message)
+        return out.message
+
+    def step(self, command: str) -> StepOutcome:
+        if self._world is None:
+            raise ConfigError("RosEnvironment.step before reset(task)")
+        before = self.latest()
+        checked = self._validate(command, self._graph_of(before))
+        if isinstance(checked, StepOutcome):
+            return checked
+        with self._cv:
+            self._check()
+            t_cmd = math.floor(self._clock() * 1000.0 + (self._offset or 0.0))
+            trig0 = self._trigger_seq
+        t0 = time.perf_counter()
+        assert self._initial is not None
+        self.transport.publish(P.SCENE_GRAPH_INIT, P.graph_payload(self._initial.nodes, self._initial.edges,
+                                                                   self._initial.timestamp))
+        self.transport.publish(P.INSTRUCTION, command)
+        triggered = self._wait_for(lambda: self._trigger_seq > trig0, self.timing.trigger_timeout)
+        if triggered and self.timing.post_trigger:
+            time.sleep(self.timing.post_trigger)
+
+        def fresh() -> bool:
+            g = self._graph
+            return g is not None and g.timestamp >= t_cmd and (_stable(g) or not triggered)
+
+        if not self._wait_for(fresh, self.timing.graph_timeout):
+            raise InfrastructureError(f"no fresh {P.SCENE_GRAPH} (timestamp after the command) within "
+                                      f"{self.timing.graph_timeout} s of {'the trigger' if triggered else 'the timeout'}")
+        after = self.latest()
+        graph = self._graph_of(after)
+        if triggered:
+            self.latencies.append(time.perf_counter() - t0)
+            return StepOutcome(Outcome.EXECUTED, command, graph, None, checked)
+        unchanged = (set(after.nodes), set(after.edges)) == (set(before.nodes), set(before.edges))
+        msg = f"no {P.AGENT_TRIGGER} within {self.timing.trigger_timeout} s"
+        return StepOutcome(Outcome.NO_EFFECT if unchanged else Outcome.TIMEOUT, command, graph, None, msg)
+
+    def end_episode(self, final_text: str) -> None:
+        """Publish ``/agent_over`` (final text + the final graph); the simulator moves on."""
+        if self._over_sent:
+            return
+        self._over_sent = True
+        try:
+            g = self.latest()
+        except InfrastructureError:
+            g = P.WireGraph(0, (), ())
+        with contextlib.suppress(TransportError):
+            self.transport.publish(P.AGENT_OVER, P.agent_over_text(final_text, g))
+
+    def close(self) -> None:
+        if self._owns:
+            self.transport.close()
+
+
+__all__ = ["AgentTiming", "RosEnvironment"]

@@ -1,0 +1,159 @@
+"""Both nodes in one run: ``robosr bench gsr --env ros``.
+
+The simulator node runs on its own thread behind a robosr rosbridge server
+bound to ``127.0.0.1`` (a free port); the agent side connects to it as a
+rosbridge *client*, so every message crosses a real WebSocket and the rosbridge
+JSON protocol.  With ``transport="rclpy"`` both nodes are ROS 2 nodes (DDS);
+the CLI runs them inside a loopback-only network namespace.  Records go to
+``episodes.jsonl`` (resumable, like the in-process runner), with
+``summary.json``/``table.md`` from the same report code and the per-command
+round-trip latencies in ``ros_latency.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import statistics
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from robosr.bench.records import EpisodeRecord, Mode, episode_to_json
+from robosr.errors import ConfigError
+from robosr.fsio import append_jsonl, atomic_write_json
+from robosr.ros.env import AgentTiming
+from robosr.ros.sim import SimEpisode, SimNode, SimTiming
+
+if TYPE_CHECKING:
+    from robosr.ros.transport import Transport
+    from robosr.tasks.task import Task
+
+FAST_SIM = SimTiming(rate_hz=10.0, start_delay=0.0, next_delay=0.0, settle=0.0, episode_timeout=120.0,
+                     subscriber_timeout=10.0)
+FAST_AGENT = AgentTiming(trigger_timeout=5.0, graph_timeout=5.0, task_timeout=30.0)
+
+
+def latency_summary(latencies: Sequence[float]) -> dict[str, Any]:
+    """Per-command round trip (``/instruction`` published -> fresh stable graph received), in ms."""
+    if not latencies:
+        return {"commands": 0}
+    ms = sorted(x * 1000.0 for x in latencies)
+    return {"commands": len(ms), "mean_ms": statistics.fmean(ms), "median_ms": statistics.median(ms),
+            "p95_ms": ms[min(len(ms) - 1, int(0.95 * len(ms)))], "max_ms": ms[-1]}
+
+
+def _pair(transport: str) -> tuple[Transport, Transport]:
+    """(simulator side, agent side) transports, connected to each other on this host only."""
+    if transport == "rosbridge":
+        from robosr.ros.rosbridge import RosbridgeClient, RosbridgeServer
+
+        server = RosbridgeServer("127.0.0.1", 0)
+        try:
+            return server, RosbridgeClient(server.url)
+        except Exception:
+            server.close()
+            raise
+    if transport == "rclpy":
+        from robosr.ros.rclpy_transport import RclpyTransport
+
+        return RclpyTransport("robosr_sim"), RclpyTransport("robosr_agent")
+    raise ConfigError(f"unknown transport {transport!r}; expected rosbridge or rclpy")
+
+
+def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mode.REFERENCE, seed: int = 0,
+                     max_steps: int | None = None, instructions: Mapping[int, str] | None = None,
+                     transport: str = "rosbridge", sim_timing: SimTiming = FAST_SIM,
+                     agent_timing: AgentTiming = FAST_AGENT, env_factory: Callable[[], Any] | None = None,
+                     on_episode: Callable[[EpisodeRecord], None] | None = None,
+                     ) -> tuple[list[EpisodeRecord], list[SimEpisode], list[float]]:
+    """Run ``tasks`` through a simulator node and the agent side over ``transport``; returns
+    ``(records, simulator log, per-command latencies in s)``."""
+    from robosr.ros.agent_node import AgentNode
+
+    mode = Mode(mode)
+    shown_tasks = list(tasks)
+    if instructions:
+        shown_tasks = [dataclasses.replace(t, instruction=instructions[t.number])
+                       if t.number is not None and t.number in instructions else t for t in tasks]
+    sim_side, agent_side = _pair(transport)
+    sim_kwargs: dict[str, Any] = {"timing": sim_timing}
+    if env_factory is not None:
+        sim_kwargs["env_factory"] = env_factory
+    sim = SimNode(sim_side, shown_tasks, **sim_kwargs)
+    sim_logs: list[SimEpisode] = []
+    sim_error: list[BaseException] = []
+
+    def play() -> None:
+        try:
+            sim_logs.extend(sim.run())
+        except BaseException as exc:  # surfaced to the caller below
+            sim_error.append(exc)
+
+    node = AgentNode(agent_side, agent, tasks=list(tasks), mode=mode, seed=seed, max_steps=max_steps,
+                     timing=agent_timing, on_episode=on_episode)
+    thread = threading.Thread(target=play, name="robosr-sim", daemon=True)
+    thread.start()
+    try:
+        records = node.run(episodes=len(tasks))
+    finally:
+        sim.stop()
+        thread.join(timeout=10)
+        agent_side.close()
+        sim_side.close()
+    if sim_error:
+        raise sim_error[0]
+    return records, sim_logs, list(node.env.latencies)
+
+
+def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Mapping[str, Any] | None = None, *,
+                      mode: Mode | str = Mode.REFERENCE, seed: int = 0, out_dir: str | Path,
+                      instructions: Mapping[int, str] | None = None, max_steps: int | None = None,
+                      transport: str = "rosbridge", on_episode: Callable[[EpisodeRecord], None] | None = None,
+                      plots: bool = False) -> dict[str, Any]:
+    """``robosr bench gsr --env ros``: resumable like :func:`~robosr.bench.runner.run_benchmark`."""
+    from robosr.agents.base import agent_config
+    from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
+    from robosr.bench.report import build_summary, write_reports
+    from robosr.bench.runner import DEFAULT_MAX_STEPS
+
+    mode = Mode(mode)
+    budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
+    cfg = agent_config(agent_name, agent_options)
+    options = dataclasses.asdict(cfg)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions)
+    config["env"] = f"ros:{transport}"
+    _check_run_file(out, config)
+    path = out / EPISODES
+    from robosr.ros.episode import INFRA_PREFIX
+
+    # an episode the machinery broke is unfinished: run it again
+    done = {r.task_id: r for r in load_episodes(path)
+            if r.seed == seed and not (r.error or "").startswith(INFRA_PREFIX)}
+    for r in done.values():
+        if on_episode is not None:
+            on_episode(r)
+    todo = [t for t in tasks if t.id not in done]
+    t0 = time.perf_counter()
+    latencies: list[float] = []
+    if todo:
+        def finish(rec: EpisodeRecord) -> None:
+            append_jsonl(path, episode_to_json(rec))
+            done[rec.task_id] = rec
+            if on_episode is not None:
+                on_episode(rec)
+
+        _, sim_logs, latencies = run_ros_episodes(todo, cfg.build(), mode=mode, seed=seed, max_steps=budget,
+                                                  instructions=instructions, transport=transport, on_episode=finish)
+        atomic_write_json(out / "ros_latency.json", {"transport": transport, **latency_summary(latencies),
+                                                     "simulator": [s.status.value for s in sim_logs]})
+    records = [done[t.id] for t in tasks if t.id in done]
+    summary = build_summary(records, config, wall_seconds=time.perf_counter() - t0, workers=1)
+    write_reports(out, summary, plots=plots)
+    return summary
+
+
+__all__ = ["FAST_AGENT", "FAST_SIM", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]
