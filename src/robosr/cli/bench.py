@@ -89,6 +89,8 @@ def bench_gsr(
     agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable); 'robosr agents' lists every agent's options, e.g. llm: model, base_url, sampling=gsr|local|api|none, prompt, few_shot, timeout, deadline")] = None,  # noqa: UP045
     perturb_p: Annotated[float, typer.Option("--perturb-p", help="perturbation probability per turn")] = 0.3,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
+    env: Annotated[str, typer.Option("--env", help="symbolic (in-process world model) | ros (simulator node + agent over ROS topics)")] = "symbolic",
+    transport: Annotated[str, typer.Option("--transport", help="with --env ros: rosbridge | rclpy")] = "rosbridge",
 ) -> None:
     """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
 
@@ -104,6 +106,12 @@ def bench_gsr(
 
     if generate is not None and configs is not None:
         raise ConfigError("give either --configs or --generate, not both")
+    if env not in ("symbolic", "ros"):
+        raise ConfigError(f"--env must be symbolic or ros, got {env!r}")
+    if env == "ros" and transport == "rclpy":
+        from robosr.ros.rclpy_transport import reexec_in_netns
+
+        reexec_in_netns()  # DDS traffic stays inside a loopback-only network namespace
     if generate is not None:
         if generate < 1:
             raise ConfigError(f"--generate needs N >= 1 tasks per cell, got {generate}")
@@ -148,9 +156,16 @@ def bench_gsr(
             tail = f", {unfinished} unfinished" if unfinished else ""
             progress.update(bar, advance=1, status=f"TP {tp_sum / max(1, seen):.3f}{tail}")
 
-        summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
-                                instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
-                                on_episode=on_episode, plots=plots, profile=profile)
+        if env == "ros":
+            from robosr.ros.harness import run_ros_benchmark
+
+            summary = run_ros_benchmark(tasks, agent, options, mode=mode, seed=seed, out_dir=out, instructions=shown,
+                                        max_steps=max_steps, transport=transport, on_episode=on_episode, plots=plots,
+                                        profile=profile)
+        else:
+            summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
+                                    instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
+                                    on_episode=on_episode, plots=plots, profile=profile)
     typer.echo(table_document([summary]))
     if errors:
         typer.echo(f"warning: {errors} episode(s) ended with an agent error (see 'error' in episodes.jsonl)", err=True)

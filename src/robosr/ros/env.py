@@ -100,6 +100,8 @@ class RosEnvironment:
         self._over_sent = True
         self._pending: tuple[int | None, str, P.WireGraph] | None = None
         self.latencies: list[float] = []  # seconds from /instruction to the fresh stable graph, per executed command
+        for topic in (P.INSTRUCTION, P.AGENT_OVER, P.SCENE_GRAPH_INIT):
+            transport.advertise(topic)
         transport.subscribe(P.SCENE_GRAPH, self._on_graph)
         transport.subscribe(P.TASK_CMD, self._on_task)
         transport.subscribe(P.AGENT_TRIGGER, self._on_trigger)
@@ -212,6 +214,11 @@ class RosEnvironment:
         self._geometry = {n.id: n.geometry for n in task.graph.nodes if n.geometry is not None}
         self._initial = initial
         self._over_sent = False
+        deadline = time.monotonic() + self.timing.graph_timeout
+        while self.transport.subscribers(P.INSTRUCTION) == 0:  # outside the lock: it may be a service call
+            if time.monotonic() > deadline:
+                raise InfrastructureError(f"nobody subscribes {P.INSTRUCTION} (the simulator is not listening)")
+            time.sleep(0.02)
         return self._graph_of(initial)
 
     def observe(self) -> SceneGraph:

@@ -106,6 +106,9 @@ class RosbridgeServer:
             return len(self._peers)
 
     # -- local node side -------------------------------------------------------------------
+    def advertise(self, topic: str) -> None:
+        self._advertised.setdefault(topic, _type_of(topic))
+
     def publish(self, topic: str, data: Any) -> None:
         self._advertised.setdefault(topic, _type_of(topic))
         self._deliver(topic, {"data": data})
@@ -172,8 +175,10 @@ class RosbridgeServer:
         if not isinstance(doc, dict) or not isinstance(doc.get("op"), str):
             self._status(peer, "error", "frame must be a JSON object with an 'op' string")
             return
-        op, topic, op_id = doc["op"], doc.get("topic"), doc.get("id")
-        if op in ("advertise", "subscribe", "publish", "unsubscribe", "unadvertise") and not isinstance(topic, str):
+        op, op_id = doc["op"], doc.get("id")
+        raw_topic = doc.get("topic")
+        topic = raw_topic if isinstance(raw_topic, str) else ""
+        if op in ("advertise", "subscribe", "publish", "unsubscribe", "unadvertise") and not topic:
             self._status(peer, "error", f"{op}: 'topic' must be a string", op_id)
             return
         if op == "advertise":
@@ -220,11 +225,11 @@ class RosbridgeServer:
 
     def _service(self, peer: _Peer, doc: dict[str, Any]) -> None:
         service, args = doc.get("service"), doc.get("args") or {}
+        topic = str(args.get("topic")) if isinstance(args, dict) else ""
         reply: dict[str, Any] = {"op": "service_response", "service": service, "result": True}
         if doc.get("id") is not None:
             reply["id"] = doc["id"]
         if service == "/rosapi/subscribers" and isinstance(args, dict):
-            topic = args.get("topic")
             with self._lock:
                 names = [p.name for p in self._peers if p.subs.get(topic)]
                 names += ["/robosr_local"] * (1 if self._local.get(topic) else 0)
@@ -260,6 +265,7 @@ class RosbridgeClient:
         self._ids = itertools.count(1)
         self._failure: str | None = None
         self._closing = False
+        self._no_rosapi = False
         self.statuses: list[dict[str, Any]] = []  # status frames from the server (errors, warnings)
         self._thread = threading.Thread(target=self._receive, name="rosbridge-client", daemon=True)
         self._thread.start()
@@ -278,10 +284,13 @@ class RosbridgeClient:
             self._failure = self._failure or f"send failed: {type(exc).__name__}: {exc}"
             raise TransportError(f"rosbridge connection to {self.url} is down: {self._failure}") from exc
 
-    def publish(self, topic: str, data: Any) -> None:
+    def advertise(self, topic: str) -> None:
         if topic not in self._advertised:
             self._send({"op": "advertise", "id": f"advertise:{topic}", "topic": topic, "type": _type_of(topic)})
             self._advertised.add(topic)
+
+    def publish(self, topic: str, data: Any) -> None:
+        self.advertise(topic)
         self._send({"op": "publish", "topic": topic, "msg": {"data": data}})
 
     def subscribe(self, topic: str, callback: Callback) -> None:
@@ -293,6 +302,8 @@ class RosbridgeClient:
                         "queue_length": TOPICS[topic].depth if topic in TOPICS else 10})
 
     def subscribers(self, topic: str, timeout: float = 2.0) -> int | None:
+        if self._no_rosapi:
+            return None
         call_id = f"call:{next(self._ids)}"
         ev: threading.Event = threading.Event()
         box: list[Any] = []
@@ -301,6 +312,7 @@ class RosbridgeClient:
         ok = ev.wait(timeout)
         self._calls.pop(call_id, None)
         if not ok or not box or not box[0].get("result"):
+            self._no_rosapi = True  # a bridge without rosapi: do not ask (and wait) again
             return None
         values = box[0].get("values")
         subs = values.get("subscribers") if isinstance(values, dict) else None

@@ -84,11 +84,21 @@ class SimEpisode:
     seconds: float = 0.0
 
 
+def _default_factory() -> Callable[[], Environment]:
+    return _default_env
+
+
+def _default_env() -> Environment:
+    from robosr.ros.worldenv import WorldEnvironment
+
+    return WorldEnvironment()
+
+
 @dataclass
 class SimNode:
     transport: Transport
     tasks: Sequence[Task]
-    env_factory: Callable[[], Environment] = field(default=lambda: _default_env())
+    env_factory: Callable[[], Environment] = field(default_factory=_default_factory)
     timing: SimTiming = field(default_factory=SimTiming)
     on_episode: Callable[[SimEpisode], None] | None = None
     log: Callable[[str], None] | None = None
@@ -97,8 +107,16 @@ class SimNode:
         self._events: queue.Queue[tuple[str, Any]] = queue.Queue()
         self._stop = threading.Event()
         self.env = self.env_factory()
+        for topic in (P.SCENE_GRAPH, P.TASK_CMD, P.AGENT_TRIGGER, P.SKILL_RESULT):
+            self.transport.advertise(topic)
         for topic, kind in ((P.INSTRUCTION, "instruction"), (P.AGENT_OVER, "over"), (P.SKILL_REQUEST, "skill")):
-            self.transport.subscribe(topic, lambda data, k=kind: self._events.put((k, data)))
+            self.transport.subscribe(topic, self._enqueue(kind))
+
+    def _enqueue(self, kind: str) -> Callable[[Any], None]:
+        def put(data: Any) -> None:
+            self._events.put((kind, data))
+
+        return put
 
     def stop(self) -> None:
         self._stop.set()
@@ -223,12 +241,6 @@ class SimNode:
             time.sleep(min(1.0 / self.timing.rate_hz, max(0.0, end - time.monotonic())))
             self._publish_graph()
         self.transport.publish(P.AGENT_TRIGGER, True)
-
-
-def _default_env() -> Environment:
-    from robosr.ros.worldenv import WorldEnvironment
-
-    return WorldEnvironment()
 
 
 __all__ = ["SimEpisode", "SimNode", "SimStatus", "SimStep", "SimTiming", "now_ms"]

@@ -78,8 +78,8 @@ def request_for(command: str, request_id: str, *, boxes: Mapping[str, Sequence[f
     kp = tuple(keypoints[obj]) if keypoints and obj in keypoints else None
     return SkillRequest(
         request_id, cmd.verb.value, obj, cmd.target, None if cmd.prep is None else cmd.prep.value, part,
-        kp if kp is None or len(kp) == 3 else None,  # type: ignore[arg-type]
-        box if box is None or len(box) == 4 else None,  # type: ignore[arg-type]
+        kp if kp is None or len(kp) == 3 else None,
+        box if box is None or len(box) == 4 else None,
         dict(masks[obj]) if masks and obj in masks else None, format_command(cmd),
     )
 

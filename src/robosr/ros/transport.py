@@ -35,6 +35,9 @@ class Transport(Protocol):
         """Why the transport no longer works (peer gone, connection lost), or ``None``."""
         ...
 
+    def advertise(self, topic: str) -> None:
+        """Declare a topic this node publishes (DDS needs time to match peers before the first message)."""
+
     def publish(self, topic: str, data: Any) -> None:
         """Publish ``data`` on a protocol topic (advertising it first if needed)."""
 
