@@ -250,9 +250,10 @@ class RosbridgeClient:
     def __init__(self, url: str, *, connect_timeout: float = 5.0) -> None:
         ws = _websockets()
         self.url = url
+        self._stack = contextlib.ExitStack()  # connect() as a context manager (websockets >= 15 wants it)
         try:
-            self._conn = ws.sync.client.connect(url, open_timeout=connect_timeout, max_size=16 * 2**20,
-                                                ping_interval=None)
+            self._conn = self._stack.enter_context(ws.sync.client.connect(
+                url, open_timeout=connect_timeout, max_size=16 * 2**20, ping_interval=None))
         except (OSError, TimeoutError) as exc:
             raise TransportError(f"cannot connect to rosbridge at {url}: {exc}") from exc
         except Exception as exc:  # handshake failures
@@ -354,7 +355,7 @@ class RosbridgeClient:
         if self._failure is None:
             self._failure = "closed"
         with contextlib.suppress(Exception):
-            self._conn.close()
+            self._stack.close()
         self._thread.join(timeout=5)
 
 
