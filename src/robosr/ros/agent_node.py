@@ -64,10 +64,15 @@ class AgentNode:
     out: Path | None = None
     on_episode: Callable[[EpisodeRecord], None] | None = None
     log: Callable[[str], None] | None = None
+    in_order: bool = False  # the i-th /task_cmd is tasks[i] (a harness that knows the simulator's order)
 
     def __post_init__(self) -> None:
         self.env = RosEnvironment(self.transport, self.timing, owns_transport=False)
         self._by_number: Mapping[int, Task] = {t.number: t for t in self.tasks if t.number is not None}
+        self._count = 0
+        if not self.in_order and len(self._by_number) != sum(t.number is not None for t in self.tasks):
+            raise ConfigError("the tasks repeat config numbers, so '配置_<N>' is ambiguous; give tasks with "
+                              "unique numbers (or in_order=True)")
 
     def _say(self, text: str) -> None:
         if self.log is not None:
@@ -75,6 +80,14 @@ class AgentNode:
 
     def resolve(self, number: int | None, query: str, graph: P.WireGraph) -> tuple[Task, str | None]:
         """The task of a ``/task_cmd`` and the instruction to show (``None``: the task's own)."""
+        if self.in_order:
+            if self._count >= len(self.tasks):
+                raise InfrastructureError(f"the simulator started config {number} after the last expected task")
+            task = self.tasks[self._count]
+            if task.number != number:
+                raise InfrastructureError(f"the simulator started config {number} ({query!r}) but the next "
+                                          f"expected task is {task.id} (config {task.number})")
+            return task, None if P.collapse(task.instruction) == query else query
         if number is not None and number in self._by_number:
             task = self._by_number[number]
             return task, None if P.collapse(task.instruction) == query else query
@@ -93,6 +106,7 @@ class AgentNode:
                 self._say(f"stopping: {exc}")
                 break
             task, shown = self.resolve(number, query, graph)
+            self._count += 1
             self._say(f"{task.id}: {query}")
             rec = run_env_episode(task, self.agent, self.env, mode=self.mode, seed=self.seed,
                                   max_steps=self.max_steps, instruction=shown)

@@ -92,11 +92,12 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
             sim_error.append(exc)
 
     node = AgentNode(agent_side, agent, tasks=list(tasks), mode=mode, seed=seed, max_steps=max_steps,
-                     timing=agent_timing, on_episode=on_episode)
+                     timing=agent_timing, on_episode=on_episode, in_order=True)
     thread = threading.Thread(target=play, name="robosr-sim", daemon=True)
     thread.start()
     try:
         records = node.run(episodes=len(tasks))
+        thread.join(timeout=sim_timing.next_delay + 5.0)  # let it take the last /agent_over
     finally:
         sim.stop()
         thread.join(timeout=10)
