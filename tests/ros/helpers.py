@@ -30,7 +30,8 @@ class Faulty:
     """Wraps a transport: duplicates or reorders what it publishes, or corrupts the n-th graph."""
 
     def __init__(self, inner: Transport, *, duplicate: bool = False, reorder: bool = False,
-                 corrupt_graph_at: int | None = None, corrupt: str = '{"timestamp": 1, "nodes": [') -> None:
+                 corrupt_graph_at: int | None = None, corrupt: str = '{"timestamp": 1, "nodes": [',
+                 silence_after_instructions: int | None = None) -> None:
         self.inner = inner
         self.name = inner.name
         self.duplicate = duplicate
@@ -40,6 +41,8 @@ class Faulty:
         self._held: Any = None
         self._graphs = 0
         self._lock = threading.Lock()
+        self.silence_after_instructions = silence_after_instructions
+        self.instructions = 0
 
     @property
     def failure(self) -> str | None:
@@ -50,6 +53,9 @@ class Faulty:
 
     def publish(self, topic: str, data: Any) -> None:
         with self._lock:
+            n = self.silence_after_instructions
+            if n is not None and self.instructions >= n and topic in (P.SCENE_GRAPH, P.AGENT_TRIGGER):
+                return  # the simulator froze: connected, but publishes nothing
             if topic == P.SCENE_GRAPH:
                 self._graphs += 1
                 if self.corrupt_graph_at is not None and self._graphs >= self.corrupt_graph_at:
@@ -66,6 +72,14 @@ class Faulty:
                 self.inner.publish(topic, data)
 
     def subscribe(self, topic: str, callback: Callback) -> None:
+        if topic == P.INSTRUCTION:
+            def counted(data: Any) -> None:
+                with self._lock:
+                    self.instructions += 1
+                callback(data)
+
+            self.inner.subscribe(topic, counted)
+            return
         self.inner.subscribe(topic, callback)
 
     def subscribers(self, topic: str) -> int | None:

@@ -12,7 +12,11 @@ command it waits for ``/agent_trigger`` and then for a *fresh, stable* graph:
   ``min(timestamp - receipt time)``), and older messages arriving late are
   ignored (the newest timestamp wins: duplicated and reordered graphs are
   harmless);
-* stable — nothing ``(in)hand`` and nothing ``(out)table``.
+* stable — nothing ``(in)hand`` and nothing ``(out)table``;
+* changed — after a trigger the node waits ``unchanged_grace`` for a graph that
+  differs from the one before the command, so a duplicated or late trigger
+  cannot pair the command with the old state (an executed command that changes
+  nothing visible costs that grace once).
 
 No trigger within ``trigger_timeout`` is the agent's ``timeout`` outcome
 (``no_effect`` when the fresh graph equals the one before the command) and the
@@ -62,13 +66,18 @@ class AgentTiming:
     graph_timeout: float = 5.0  # no /scene_graph at all for this long: the simulator is gone
     task_timeout: float = 600.0  # wait for the next /task_cmd
     post_trigger: float = 0.0
+    unchanged_grace: float = 0.25  # after a trigger, how long to wait for a graph that shows a change
 
     def __post_init__(self) -> None:
         for k in ("trigger_timeout", "graph_timeout", "task_timeout"):
             if getattr(self, k) <= 0:
                 raise ConfigError(f"{k} must be > 0, got {getattr(self, k)}")
-        if self.post_trigger < 0:
-            raise ConfigError(f"post_trigger must be >= 0, got {self.post_trigger}")
+        if self.post_trigger < 0 or self.unchanged_grace < 0:
+            raise ConfigError(f"post_trigger and unchanged_grace must be >= 0, got {self.post_trigger}, "
+                              f"{self.unchanged_grace}")
+
+
+DUPLICATE_WINDOW = 0.5  # s after /agent_over in which the same /task_cmd again is a duplicate
 
 
 def _stable(g: P.WireGraph) -> bool:
@@ -99,6 +108,9 @@ class RosEnvironment:
         self._initial: P.WireGraph | None = None
         self._over_sent = True
         self._pending: tuple[int | None, str, P.WireGraph] | None = None
+        self._current_cmd: tuple[int | None, str] | None = None
+        self._over_at = 0.0
+        self.duplicates = 0  # duplicated /task_cmd messages dropped
         self.latencies: list[float] = []  # seconds from /instruction to the fresh stable graph, per executed command
         for topic in (P.INSTRUCTION, P.AGENT_OVER, P.SCENE_GRAPH_INIT):
             transport.advertise(topic)
@@ -131,7 +143,14 @@ class RosEnvironment:
             except ProtocolError as exc:
                 self._faults.append(str(exc))
             else:
-                self._tasks.append((number, query, self._graph_seq))
+                current = self._current_cmd
+                if current is not None and current == (number, query) and (
+                        not self._over_sent or time.monotonic() - self._over_at < DUPLICATE_WINDOW):
+                    self.duplicates += 1  # the same task again while (or just after) running it
+                elif not self._tasks or self._tasks[-1][:2] != (number, query):
+                    self._tasks.append((number, query, self._graph_seq))
+                else:
+                    self.duplicates += 1
             self._cv.notify_all()
 
     def _on_trigger(self, data: Any) -> None:
@@ -199,6 +218,8 @@ class RosEnvironment:
         self.wait_task(timeout)
         with self._cv:
             number, query, seq = self._tasks.popleft()
+            self._current_cmd = (number, query)
+            self._over_sent = False  # the episode starts when its task is taken
         if not self._wait_for(lambda: self._graph_seq > seq, self.timing.graph_timeout):
             raise InfrastructureError(f"no {P.SCENE_GRAPH} after {P.TASK_CMD} within {self.timing.graph_timeout} s")
         self._pending = (number, query, self.latest())
@@ -263,11 +284,20 @@ class RosEnvironment:
         if triggered and self.timing.post_trigger:
             time.sleep(self.timing.post_trigger)
 
+        same = (set(before.nodes), set(before.edges))
+
         def fresh() -> bool:
             g = self._graph
             return g is not None and g.timestamp >= t_cmd and (_stable(g) or not triggered)
 
-        if not self._wait_for(fresh, self.timing.graph_timeout):
+        def changed() -> bool:
+            g = self._graph
+            return fresh() and g is not None and (set(g.nodes), set(g.edges)) != same
+
+        # after a trigger, prefer a graph that shows the change: a duplicated or late trigger then
+        # cannot pair this command with the state before it; an unchanged graph is accepted after the grace
+        if not (triggered and self._wait_for(changed, self.timing.unchanged_grace)) and \
+                not self._wait_for(fresh, self.timing.graph_timeout):
             raise InfrastructureError(f"no fresh {P.SCENE_GRAPH} (timestamp after the command) within "
                                       f"{self.timing.graph_timeout} s of {'the trigger' if triggered else 'the timeout'}")
         after = self.latest()
@@ -275,7 +305,7 @@ class RosEnvironment:
         if triggered:
             self.latencies.append(time.perf_counter() - t0)
             return StepOutcome(Outcome.EXECUTED, command, graph, None, checked)
-        unchanged = (set(after.nodes), set(after.edges)) == (set(before.nodes), set(before.edges))
+        unchanged = (set(after.nodes), set(after.edges)) == same
         msg = f"no {P.AGENT_TRIGGER} within {self.timing.trigger_timeout} s"
         return StepOutcome(Outcome.NO_EFFECT if unchanged else Outcome.TIMEOUT, command, graph, None, msg)
 
@@ -284,6 +314,7 @@ class RosEnvironment:
         if self._over_sent:
             return
         self._over_sent = True
+        self._over_at = time.monotonic()
         try:
             g = self.latest()
         except InfrastructureError:
