@@ -36,7 +36,8 @@ TASKS = load_gsr_tasks(sample_configs_path())
 
 
 def _pair(tasks: list[Task], wrap: Any = None, *, env_factory: Any = None, timing: SimTiming = QUICK_SIM,
-          agent_timing: AgentTiming = QUICK_AGENT, agent: Any = None) -> tuple[list, list, RosbridgeServer]:
+          agent_timing: AgentTiming = QUICK_AGENT, agent: Any = None,
+          max_steps: int | None = None) -> tuple[list, list, RosbridgeServer]:
     server = RosbridgeServer("127.0.0.1", 0)
     client = RosbridgeClient(server.url)
     side = wrap(server) if wrap else server
@@ -45,10 +46,12 @@ def _pair(tasks: list[Task], wrap: Any = None, *, env_factory: Any = None, timin
     logs: list = []
     thread = threading.Thread(target=lambda: logs.extend(sim.run()), daemon=True)
     thread.start()
-    node = AgentNode(client, agent or build_agent("planner"), tasks=tasks, timing=agent_timing, in_order=True)
+    node = AgentNode(client, agent or build_agent("planner"), tasks=tasks, timing=agent_timing, in_order=True,
+                     max_steps=max_steps)
     try:
         recs = node.run(episodes=len(tasks))
-        thread.join(5)
+        if len(recs) == len(tasks):
+            thread.join(5)  # let the simulator take the last /agent_over
     finally:
         sim.stop()
         thread.join(10)
@@ -92,7 +95,7 @@ def test_commands_never_confirmed_are_the_agents_timeouts_and_the_episode_goes_o
     assert first is not None
     timing = AgentTiming(trigger_timeout=0.3, graph_timeout=2.0, task_timeout=5.0)
     recs, logs, _ = _pair([task], env_factory=lambda: UnconfirmedEnv(lambda c: c == first), agent_timing=timing,
-                          agent=build_agent("planner"))
+                          agent=build_agent("planner"), max_steps=4)
     rec = recs[0]
     assert rec.error is None
     stuck = [s for s in rec.steps if s.command == first]
