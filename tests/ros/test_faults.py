@@ -158,7 +158,7 @@ def test_simulator_killed_mid_episode() -> None:
         proc.wait(10)
     assert len(recs) == 1  # the node stops: nobody is left to send a task
     rec = recs[0]
-    assert rec.error is not None and rec.error.startswith(INFRA_PREFIX) and "transport lost" in rec.error
+    assert rec.error is not None and rec.error.startswith(INFRA_PREFIX + "TransportError")
     assert rec.steps[0].status is StepStatus.EXECUTED and rec.steps[-1].status is StepStatus.ERROR
 
 

@@ -213,8 +213,8 @@ class RosEnvironment:
 
         :meth:`reset` then starts that episode (a node that must build the task from
         what the simulator shows calls this first; a runner that knows its task just calls reset)."""
-        if not self._over_sent:
-            self.end_episode("Episode abandoned by the runner.")
+        if not self._over_sent:  # a runner that knows only the Environment protocol never says "over"
+            self.end_episode()
         self.wait_task(timeout)
         with self._cv:
             number, query, seq = self._tasks.popleft()
@@ -285,14 +285,18 @@ class RosEnvironment:
             time.sleep(self.timing.post_trigger)
 
         same = (set(before.nodes), set(before.edges))
+        hit: list[P.WireGraph] = []  # the graph that satisfied the wait, taken under the lock
 
         def fresh() -> bool:
             g = self._graph
-            return g is not None and g.timestamp >= t_cmd and (_stable(g) or not triggered)
+            if g is not None and g.timestamp >= t_cmd and (_stable(g) or not triggered):
+                hit[:] = [g]
+                return True
+            return False
 
         def changed() -> bool:
             g = self._graph
-            return fresh() and g is not None and (set(g.nodes), set(g.edges)) != same
+            return g is not None and (set(g.nodes), set(g.edges)) != same and fresh()
 
         # after a trigger, prefer a graph that shows the change: a duplicated or late trigger then
         # cannot pair this command with the state before it; an unchanged graph is accepted after the grace
@@ -300,7 +304,7 @@ class RosEnvironment:
                 not self._wait_for(fresh, self.timing.graph_timeout):
             raise InfrastructureError(f"no fresh {P.SCENE_GRAPH} (timestamp after the command) within "
                                       f"{self.timing.graph_timeout} s of {'the trigger' if triggered else 'the timeout'}")
-        after = self.latest()
+        after = hit[0]
         graph = self._graph_of(after)
         if triggered:
             self.latencies.append(time.perf_counter() - t0)
@@ -309,7 +313,7 @@ class RosEnvironment:
         msg = f"no {P.AGENT_TRIGGER} within {self.timing.trigger_timeout} s"
         return StepOutcome(Outcome.NO_EFFECT if unchanged else Outcome.TIMEOUT, command, graph, None, msg)
 
-    def end_episode(self, final_text: str) -> None:
+    def end_episode(self, final_text: str = "Episode over.") -> None:
         """Publish ``/agent_over`` (final text + the final graph); the simulator moves on."""
         if self._over_sent:
             return
@@ -323,6 +327,8 @@ class RosEnvironment:
             self.transport.publish(P.AGENT_OVER, P.agent_over_text(final_text, g))
 
     def close(self) -> None:
+        if not self._over_sent:
+            self.end_episode()
         if self._owns:
             self.transport.close()
 

@@ -38,6 +38,17 @@ def now_ms() -> int:
     return int(time.time() * 1000)
 
 
+class _Stamps:
+    """Strictly increasing millisecond stamps, so a receiver can order graphs even within one ms."""
+
+    def __init__(self) -> None:
+        self.last = 0
+
+    def __call__(self) -> int:
+        self.last = max(self.last + 1, now_ms())
+        return self.last
+
+
 @dataclass(frozen=True, slots=True)
 class SimTiming:
     """Delays of the simulator's loop (GSR-bench: 10 Hz, 2 s before the task, 1 s after it)."""
@@ -106,6 +117,7 @@ class SimNode:
     def __post_init__(self) -> None:
         self._events: queue.Queue[tuple[str, Any]] = queue.Queue()
         self._stop = threading.Event()
+        self._stamp = _Stamps()
         self.env = self.env_factory()
         for topic in (P.SCENE_GRAPH, P.TASK_CMD, P.AGENT_TRIGGER, P.SKILL_RESULT):
             self.transport.advertise(topic)
@@ -127,7 +139,7 @@ class SimNode:
 
     def _publish_graph(self) -> None:
         nodes, edges = to_wire(self.env.observe())
-        self.transport.publish(P.SCENE_GRAPH, P.graph_payload(nodes, edges, now_ms()))
+        self.transport.publish(P.SCENE_GRAPH, P.graph_payload(nodes, edges, self._stamp()))
 
     def _wait(self, seconds: float, handle: Callable[[str, Any], bool] | None = None,
               until: Callable[[], bool] | None = None) -> bool:
