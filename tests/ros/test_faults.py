@@ -199,3 +199,25 @@ def test_runner_side_infrastructure_errors_leave_the_episode_unscored_by_the_age
         env.close()
         server.close()
     assert rec.error is not None and rec.error.startswith(INFRA_PREFIX) and rec.steps == ()
+
+
+def test_an_agent_that_starts_before_its_simulator_waits_for_it() -> None:
+    """The deployment order: the agent node serves, the (browser) simulator connects later and may reconnect."""
+    server = RosbridgeServer("127.0.0.1", 0)
+    timing = AgentTiming(trigger_timeout=2.0, graph_timeout=0.5, task_timeout=10.0)
+    node = AgentNode(server, build_agent("planner"), tasks=TASKS[:2], timing=timing)
+    out: list = []
+    thread = threading.Thread(target=lambda: out.extend(node.run(episodes=2)), daemon=True)
+    thread.start()
+    try:
+        time.sleep(1.0)  # longer than graph_timeout: nobody has published yet, which is not a fault
+        for task in TASKS[:2]:  # one simulator connection per config, as after a browser reload
+            client = RosbridgeClient(server.url)
+            SimNode(client, [task], timing=QUICK_SIM).run()
+            client.close()
+            time.sleep(0.7)
+        thread.join(10)
+    finally:
+        server.close()
+    ref = [run_episode(t, build_agent("planner")) for t in TASKS[:2]]
+    assert [key(r) for r in out] == [key(r) for r in ref]

@@ -163,8 +163,9 @@ class RosEnvironment:
             self._cv.notify_all()
 
     # -- waiting ----------------------------------------------------------------------------
-    def _check(self) -> None:
-        """Raise the first fault (caller holds the lock)."""
+    def _check(self, silence: bool = True) -> None:
+        """Raise the first fault (caller holds the lock); ``silence``: a quiet simulator is a fault too
+        (only once it has published at all: an agent may start before its simulator)."""
         if self._faults:
             fault = self._faults.pop(0)
             raise ProtocolError(f"malformed message from the simulator: {fault}")
@@ -172,15 +173,15 @@ class RosEnvironment:
         if failure is not None:
             raise TransportError(f"{self.transport.name} transport lost: {failure}")
         silent = time.monotonic() - self._last_rx
-        if silent > self.timing.graph_timeout:
+        if silence and self._graph is not None and silent > self.timing.graph_timeout:
             raise InfrastructureError(f"the simulator stopped publishing {P.SCENE_GRAPH}: no message for "
                                       f"{silent:.1f} s (graph_timeout {self.timing.graph_timeout} s)")
 
-    def _wait_for(self, pred: Callable[[], bool], timeout: float) -> bool:
+    def _wait_for(self, pred: Callable[[], bool], timeout: float, *, silence: bool = True) -> bool:
         deadline = time.monotonic() + timeout
         with self._cv:
             while True:
-                self._check()
+                self._check(silence)
                 if pred():
                     return True
                 left = deadline - time.monotonic()
@@ -190,7 +191,9 @@ class RosEnvironment:
 
     def wait_task(self, timeout: float | None = None) -> tuple[int | None, str]:
         """The next ``/task_cmd`` ``(config number, query)``, without consuming it."""
-        if not self._wait_for(lambda: bool(self._tasks), self.timing.task_timeout if timeout is None else timeout):
+        # between episodes a simulator may go quiet (a browser reloading) and come back: wait for the task
+        if not self._wait_for(lambda: bool(self._tasks), self.timing.task_timeout if timeout is None else timeout,
+                              silence=False):
             raise InfrastructureError(f"no {P.TASK_CMD} within {self.timing.task_timeout if timeout is None else timeout} s")
         number, query, _ = self._tasks[0]
         return number, query
@@ -219,6 +222,7 @@ class RosEnvironment:
         with self._cv:
             number, query, seq = self._tasks.popleft()
             self._current_cmd = (number, query)
+            self._offset = None  # re-estimated from this episode's graphs (the simulator may have restarted)
             self._over_sent = False  # the episode starts when its task is taken
         if not self._wait_for(lambda: self._graph_seq > seq, self.timing.graph_timeout):
             raise InfrastructureError(f"no {P.SCENE_GRAPH} after {P.TASK_CMD} within {self.timing.graph_timeout} s")
