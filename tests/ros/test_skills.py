@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import jsonschema
 import pytest
@@ -62,3 +63,39 @@ def test_execute_skill_on_the_world_model() -> None:
         jsonschema.validate(text, _schema())
     assert "red_cube1(in)red_box" in {str(e) for e in env.observe().edges}
     jsonschema.validate(json.loads(result_json("x", "timeout", "no completion")), _schema())
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(30)
+def test_skill_requests_over_rosbridge_reach_the_simulator_node() -> None:
+    import threading
+
+    from robosr.ros.rosbridge import RosbridgeClient, RosbridgeServer
+    from robosr.ros.sim import SimNode, SimTiming
+    from robosr.ros.skills import SkillClient
+
+    task = tiny_task()
+    server = RosbridgeServer("127.0.0.1", 0)
+    client = RosbridgeClient(server.url)
+    client.subscribe("/task_cmd", lambda d: None)  # an agent is there, so the simulator starts the config
+    graphs: list[str] = []
+    client.subscribe("/scene_graph", graphs.append)
+    triggers: list[bool] = []
+    client.subscribe("/agent_trigger", triggers.append)
+    sim = SimNode(server, [task], timing=SimTiming(rate_hz=20, start_delay=0, episode_timeout=10))
+    thread = threading.Thread(target=sim.run, daemon=True)
+    thread.start()
+    try:
+        skills = SkillClient(client)
+        time.sleep(0.2)
+        ok = skills.request(request_for("move red_cube1 in red_box", "k1"))
+        bad = skills.request(request_for("move red_cube1 in red_box", "k2"))
+    finally:
+        sim.stop()
+        thread.join(10)
+        client.close()
+        server.close()
+    assert ok["success"] and ok["request_id"] == "k1"
+    assert not bad["success"] and bad["reason"] == "already_there"
+    assert triggers == [True]  # the executed request raised the trigger, the refused one did not
+    assert any("red_cube1(in)red_box" in g for g in graphs)

@@ -14,17 +14,19 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from robosr.errors import CommandParseError, ProtocolError
+from robosr.errors import CommandParseError, ProtocolError, TransportError
 from robosr.world.commands import Verb, format_command, parse_command
 
 if TYPE_CHECKING:
     from robosr.bench.env import Environment
+    from robosr.ros.transport import Transport
 
 REQUEST_FORMAT = "robosr.skill_request"
 RESULT_FORMAT = "robosr.skill_result"
@@ -152,6 +154,40 @@ def parse_result(text: Any) -> dict[str, Any]:
     return d
 
 
+class SkillClient:
+    """The controller side's counterpart for tests and tools: send one request, wait for its result."""
+
+    def __init__(self, transport: Transport) -> None:
+        from robosr.ros.protocol import SKILL_REQUEST, SKILL_RESULT
+
+        self.transport = transport
+        self._cv = threading.Condition()
+        self._results: dict[str, dict[str, Any]] = {}
+        self.faults: list[str] = []
+        transport.advertise(SKILL_REQUEST)
+        transport.subscribe(SKILL_RESULT, self._on_result)
+
+    def _on_result(self, data: Any) -> None:
+        with self._cv:
+            try:
+                doc = parse_result(data)
+            except ProtocolError as exc:
+                self.faults.append(str(exc))
+                return
+            self._results[str(doc["request_id"])] = doc
+            self._cv.notify_all()
+
+    def request(self, req: SkillRequest, timeout: float = 10.0) -> dict[str, Any]:
+        """Publish ``req`` and return its result (a :class:`TransportError` if none comes in ``timeout``)."""
+        from robosr.ros.protocol import SKILL_REQUEST
+
+        self.transport.publish(SKILL_REQUEST, req.to_json())
+        with self._cv:
+            if not self._cv.wait_for(lambda: req.request_id in self._results, timeout):
+                raise TransportError(f"no {RESULT_FORMAT} for request {req.request_id!r} within {timeout} s")
+            return self._results.pop(req.request_id)
+
+
 def execute_skill(env: Environment, data: Any, on_executed: Callable[[], None] | None = None) -> str:
     """Run one request through ``env`` (the simulator node's implementation); returns the result JSON."""
     try:
@@ -174,5 +210,5 @@ def execute_skill(env: Environment, data: Any, on_executed: Callable[[], None] |
     return result_json(req.request_id, out.status.value, out.message, out.reason.value if out.reason else None)
 
 
-__all__ = ["SkillRequest", "execute_skill", "parse_request", "parse_result", "request_for", "result_json",
+__all__ = ["SkillClient", "SkillRequest", "execute_skill", "parse_request", "parse_result", "request_for", "result_json",
            "schema_path"]
