@@ -8,11 +8,11 @@ from typing import Any
 
 from robosr.bench.env import Outcome, StepOutcome
 from robosr.bench.records import EpisodeRecord
+from robosr.bench.symbolic import SymbolicEnvironment
 from robosr.ros import protocol as P
 from robosr.ros.env import AgentTiming
 from robosr.ros.sim import SimTiming
 from robosr.ros.transport import Callback, Transport
-from robosr.ros.worldenv import WorldEnvironment
 
 QUICK_SIM = SimTiming(rate_hz=20.0, start_delay=0.0, next_delay=0.0, episode_timeout=20.0, subscriber_timeout=5.0)
 QUICK_AGENT = AgentTiming(trigger_timeout=2.0, graph_timeout=2.0, task_timeout=10.0)
@@ -89,14 +89,12 @@ class Faulty:
         self.inner.close()
 
 
-class UnconfirmedEnv(WorldEnvironment):
-    """A ``gsr``-profile-like simulator: moves onto ``commands_without_completion`` are accepted but never
-    confirmed (``no_effect``: nothing moves), so no trigger is raised."""
-
-    profile = "gsr"
+class UnconfirmedEnv(SymbolicEnvironment):
+    """A simulator that accepts the commands ``unconfirmed`` selects but never confirms them (``no_effect``:
+    nothing moves, no trigger) where robosr's own gsr world model would execute them."""
 
     def __init__(self, unconfirmed: Callable[[str], bool]) -> None:
-        super().__init__()
+        super().__init__("gsr")
         self.unconfirmed = unconfirmed
 
     def step(self, command: str) -> StepOutcome:

@@ -68,3 +68,9 @@ def test_bad_options_are_config_errors(capsys: pytest.CaptureFixture[str]) -> No
     assert "--env must be symbolic or ros" in capsys.readouterr().err
     assert main(["ros", "sim", "--configs", "x.yaml", "--generate", "1"]) == 2
     assert "either --configs or --generate" in capsys.readouterr().err
+    assert main(["ros", "sim", "--profile", "mujoco"]) == 2
+    assert "unknown semantics profile" in capsys.readouterr().err
+    assert main(["ros", "agent", "-a", "planner", "--mode", "perturb"]) == 2
+    assert "reference or feedback" in capsys.readouterr().err
+    assert main(["ros", "agent", "-a", "planner", "--profile", "robosr"]) == 2  # reference mode is gsr's
+    assert "gsr" in capsys.readouterr().err

@@ -13,30 +13,38 @@ from robosr.agents.base import build_agent
 from robosr.bench.records import Mode, episode_from_json
 from robosr.bench.runner import run_episode
 from robosr.cli.main import main
+from robosr.ros.env import AgentTiming
 from robosr.ros.harness import latency_summary, run_ros_episodes
 from robosr.tasks.generate import generate_tasks
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
-from tests.ros.helpers import QUICK_AGENT, QUICK_SIM, key
+from tests.ros.helpers import QUICK_SIM, key
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
 
 
-@pytest.mark.parametrize(("agent", "options", "mode"), [
-    ("planner", {}, Mode.REFERENCE),
-    ("interpreter", {}, Mode.REFERENCE),
-    ("random", {"seed": 3}, Mode.REFERENCE),
-    ("random", {"seed": 5, "end_probability": 0.02}, Mode.FEEDBACK),
+# the simulator never confirms no_effect/timeout commands: the agent waits this long for each of them
+UNCONFIRMED = AgentTiming(trigger_timeout=0.6, graph_timeout=3.0, task_timeout=10.0)
+
+
+@pytest.mark.parametrize(("agent", "options", "mode", "profile"), [
+    ("planner", {}, Mode.REFERENCE, "gsr"),
+    ("interpreter", {}, Mode.REFERENCE, "gsr"),
+    ("random", {"seed": 0}, Mode.REFERENCE, "gsr"),  # refusals, no_effect and timeout outcomes
+    ("random", {"seed": 5, "end_probability": 0.02}, Mode.FEEDBACK, "robosr"),
+    ("random", {"seed": 1, "end_probability": 0.1}, Mode.FEEDBACK, "gsr"),
 ])
-def test_records_over_rosbridge_equal_the_in_process_runner(agent: str, options: dict, mode: Mode) -> None:
+def test_records_over_rosbridge_equal_the_in_process_runner(agent: str, options: dict, mode: Mode,
+                                                            profile: str) -> None:
     tasks = load_gsr_tasks(sample_configs_path()) + generate_tasks(1, 7)
-    ref = [run_episode(t, build_agent(agent, **options), mode=mode, max_steps=12) for t in tasks]
+    ref = [run_episode(t, build_agent(agent, **options), mode=mode, max_steps=12, profile=profile) for t in tasks]
     recs, sim_logs, latencies = run_ros_episodes(tasks, build_agent(agent, **options), mode=mode, max_steps=12,
-                                                 sim_timing=QUICK_SIM, agent_timing=QUICK_AGENT)
+                                                 sim_timing=QUICK_SIM, agent_timing=UNCONFIRMED, profile=profile)
     assert [key(r) for r in recs] == [key(r) for r in ref]
+    assert [r.profile for r in recs] == [profile] * len(tasks)
     assert [s.status.value for s in sim_logs] == ["over"] * len(tasks)
-    # what the simulator executed is exactly what the records say was executed
-    assert [[c.command for c in s.steps] for s in sim_logs] == [
-        [st.command for st in r.steps if st.status.value == "executed"] for r in ref]
+    # what the simulator was sent is exactly what the records say it accepted, with the same outcome
+    assert [[(c.command, c.status.value) for c in s.steps] for s in sim_logs] == [
+        [(st.command, st.status.value) for st in r.steps if st.status.accepted] for r in ref]
     lat = latency_summary(latencies)
     assert lat["commands"] == sum(r.executed for r in ref)
 

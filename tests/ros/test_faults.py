@@ -22,7 +22,7 @@ from robosr.errors import TransportError
 from robosr.ros import protocol as P
 from robosr.ros.agent_node import AgentNode
 from robosr.ros.env import AgentTiming
-from robosr.ros.episode import INFRA_PREFIX, run_env_episode
+from robosr.ros.episode import run_env_episode
 from robosr.ros.rosbridge import RosbridgeClient, RosbridgeServer
 from robosr.ros.sim import SimNode, SimStatus, SimTiming
 from robosr.schema.graph import SceneGraph
@@ -73,8 +73,8 @@ def test_malformed_graph_json_is_an_infrastructure_error() -> None:
     recs, _, _ = _pair(TASKS[:2], lambda t: Faulty(t, corrupt_graph_at=8))
     assert len(recs) == 1  # the node stops after the broken episode: the simulator keeps sending garbage
     rec = recs[0]
-    assert rec.error is not None and rec.error.startswith(INFRA_PREFIX + "ProtocolError")
-    assert "not valid JSON" in rec.error and rec.end_reason is getattr(EndReason, "INFRASTRUCTURE", EndReason.AGENT_ERROR)
+    assert rec.end_reason is EndReason.INFRASTRUCTURE and not rec.finished
+    assert rec.error is not None and rec.error.startswith("ProtocolError") and "not valid JSON" in rec.error
 
 
 def test_a_simulator_that_stops_publishing_is_an_infrastructure_error() -> None:
@@ -100,6 +100,7 @@ def test_commands_never_confirmed_are_the_agents_timeouts_and_the_episode_goes_o
     assert rec.error is None
     stuck = [s for s in rec.steps if s.command == first]
     assert len(stuck) >= 2 and all("no /agent_trigger within 0.3 s" in s.message for s in stuck)
+    assert all(s.status is StepStatus.NO_EFFECT for s in stuck)
     assert rec.end_reason is EndReason.STEP_LIMIT and rec.official_progress < 1.0
     assert [s.status.value for s in logs[0].steps] == ["no_effect"] * len(stuck)
 
@@ -158,7 +159,8 @@ def test_simulator_killed_mid_episode() -> None:
         proc.wait(10)
     assert len(recs) == 1  # the node stops: nobody is left to send a task
     rec = recs[0]
-    assert rec.error is not None and rec.error.startswith(INFRA_PREFIX + "TransportError")
+    assert rec.end_reason is EndReason.INFRASTRUCTURE and rec.error is not None
+    assert rec.error.startswith("TransportError")
     assert rec.steps[0].status is StepStatus.EXECUTED and rec.steps[-1].status is StepStatus.ERROR
 
 
@@ -198,7 +200,8 @@ def test_runner_side_infrastructure_errors_leave_the_episode_unscored_by_the_age
     finally:
         env.close()
         server.close()
-    assert rec.error is not None and rec.error.startswith(INFRA_PREFIX) and rec.steps == ()
+    assert rec.end_reason is EndReason.INFRASTRUCTURE and rec.error is not None and rec.steps == ()
+    assert "no /task_cmd" in rec.error
 
 
 def test_an_agent_that_starts_before_its_simulator_waits_for_it() -> None:

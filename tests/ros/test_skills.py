@@ -8,9 +8,9 @@ import time
 import jsonschema
 import pytest
 
+from robosr.bench.symbolic import SymbolicEnvironment
 from robosr.errors import ProtocolError
 from robosr.ros.skills import execute_skill, parse_request, parse_result, request_for, result_json, schema_path
-from robosr.ros.worldenv import WorldEnvironment
 from tests.bench.tiny import tiny_task
 
 
@@ -50,7 +50,7 @@ def test_bad_requests_are_refused_with_the_field(doc: dict, why: str) -> None:
 
 
 def test_execute_skill_on_the_world_model() -> None:
-    env = WorldEnvironment()
+    env = SymbolicEnvironment("gsr")
     env.reset(tiny_task())
     fired: list[int] = []
     ok = parse_result(execute_skill(env, request_for("move red_cube1 in red_box", "a").to_json(), lambda: fired.append(1)))

@@ -74,11 +74,14 @@ def ros_sim(
     episode_timeout: Annotated[float, typer.Option("--episode-timeout", help="give up on an agent that never sends /agent_over (s)")] = 600.0,
     wait_agent: Annotated[float, typer.Option("--wait-agent", help="how long to wait for an agent on /task_cmd (s)")] = 600.0,
     log: Annotated[Optional[Path], typer.Option("--log", help="write the simulator's per-config log (JSONL)")] = None,  # noqa: UP045
+    profile: Annotated[str, typer.Option("--profile", help="world rules: gsr (GSR-bench's validator and simulator effects) | robosr")] = "gsr",
 ) -> None:
     """Play the benchmark simulator: configs in order, graph at 10 Hz, execute /instruction, raise /agent_trigger."""
     from robosr.fsio import append_jsonl
     from robosr.ros.sim import SimEpisode, SimNode, SimTiming
+    from robosr.world.profiles import profile_of
 
+    profile_of(profile)
     tasks = load_tasks(configs, generate, seed)
     timing = SimTiming(rate, start_delay, next_delay, settle, episode_timeout, wait_agent)
     t = open_transport(transport, url, bridge, "robosr_sim")
@@ -92,7 +95,7 @@ def ros_sim(
             doc["steps"] = [{"command": s.command, "status": s.status.value, "message": s.message} for s in rec.steps]
             append_jsonl(log, doc)
 
-    node = SimNode(t, tasks, timing=timing, on_episode=done, log=lambda s: typer.echo(s, err=True))
+    node = SimNode(t, tasks, timing=timing, on_episode=done, log=lambda s: typer.echo(s, err=True), profile=profile)
     try:
         logs = node.run()
     finally:
@@ -118,21 +121,27 @@ def ros_agent(
     trigger_timeout: Annotated[float, typer.Option("--trigger-timeout", help="wait for /agent_trigger (s); then the command is the agent's timeout")] = 120.0,
     graph_timeout: Annotated[float, typer.Option("--graph-timeout", help="no /scene_graph for this long = simulator gone (s)")] = 5.0,
     post_trigger: Annotated[float, typer.Option("--post-trigger", help="read the graph this long after the trigger (GSR-bench: 1 s)")] = 0.0,
+    profile: Annotated[Optional[str], typer.Option("--profile", help="the simulator's rules: gsr | robosr (reference mode: gsr; feedback: robosr by default)")] = None,  # noqa: UP045
 ) -> None:
     """Drive a simulator or robot with a robosr agent; writes the same episode records as the in-process runner."""
     from robosr.agents.base import agent_config
     from robosr.bench.records import Mode
+    from robosr.bench.runner import resolve_profile
     from robosr.cli.bench import coerce_options
+    from robosr.errors import ConfigError
     from robosr.ros.agent_node import AgentNode
     from robosr.ros.env import AgentTiming
 
+    if mode not in ("reference", "feedback"):
+        raise ConfigError(f"--mode must be reference or feedback over ROS, got {mode!r}")
+    resolve_profile(Mode(mode), profile)  # a bad mode/profile pair is refused before any connection
     tasks = load_tasks(configs, generate, seed, default_sample=False)
     built = agent_config(agent, coerce_options(agent, agent_option or [])).build()
     timing = AgentTiming(trigger_timeout, graph_timeout, max(idle_timeout, 1.0), post_trigger)
     t = open_transport(transport, url, bridge, "robosr_agent")
     out.parent.mkdir(parents=True, exist_ok=True)
     node = AgentNode(t, built, tasks=tasks, mode=Mode(mode), seed=seed, max_steps=max_steps, timing=timing, out=out,
-                     log=lambda s: typer.echo(s, err=True))
+                     log=lambda s: typer.echo(s, err=True), profile=profile)
     try:
         recs = node.run(episodes=episodes, idle_timeout=idle_timeout)
     finally:

@@ -2,9 +2,12 @@
 
 :class:`RosEnvironment` is what a closed-loop runner drives when the world is a
 simulator or robot behind ``/scene_graph``, ``/task_cmd``, ``/instruction``,
-``/agent_trigger`` and ``/agent_over``.  Like GSR-bench's reference agent it
-validates each command itself (the world model of the task, on the observed
-state) before publishing it: a refused command is never sent.  After a
+``/agent_trigger`` and ``/agent_over``.  It is a
+:class:`~robosr.bench.symbolic.SymbolicEnvironment` whose state is always the
+one the simulator *shows* (read from the latest graph), so the standard
+runner's loops drive it unchanged.  Like GSR-bench's reference agent it reads
+and validates each command itself (the profile's reader and rules, on the
+observed state) before publishing it: a refused command is never sent.  After a
 command it waits for ``/agent_trigger`` and then for a *fresh, stable* graph:
 
 * fresh — its sender timestamp is not before the command, on the simulator's
@@ -37,8 +40,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from robosr.bench.env import Outcome, StepOutcome
+from robosr.bench.symbolic import SymbolicEnvironment
 from robosr.errors import (
-    CommandParseError,
     ConfigError,
     InfrastructureError,
     ProtocolError,
@@ -49,9 +52,9 @@ from robosr.errors import (
 from robosr.ros import protocol as P
 from robosr.schema.graph import SceneGraph
 from robosr.schema.wire import from_wire
-from robosr.world.commands import parse_command
+from robosr.world.model import Action, Note
 from robosr.world.model import Outcome as WorldOutcome
-from robosr.world.model import World
+from robosr.world.profiles import Profile
 
 if TYPE_CHECKING:
     from robosr.ros.transport import Transport
@@ -80,18 +83,21 @@ class AgentTiming:
 DUPLICATE_WINDOW = 0.5  # s after /agent_over in which the same /task_cmd again is a duplicate
 
 
+_NOTE_STATUS = {Note.NO_EFFECT: Outcome.NO_EFFECT, Note.NO_COMPLETION: Outcome.TIMEOUT}
+
+
 def _stable(g: P.WireGraph) -> bool:
     return not any(e.endswith("(in)hand") or "(out)" in e for e in g.edges)
 
 
-class RosEnvironment:
+class RosEnvironment(SymbolicEnvironment):
     """Drives a remote simulator over a :class:`~robosr.ros.transport.Transport`."""
 
-    def __init__(self, transport: Transport, timing: AgentTiming | None = None, *, profile: str = "robosr",
+    def __init__(self, transport: Transport, timing: AgentTiming | None = None, *, profile: Profile | str = Profile.GSR,
                  owns_transport: bool = True, clock: Callable[[], float] = time.time) -> None:
+        super().__init__(profile)
         self.transport = transport
         self.timing = timing or AgentTiming()
-        self.profile = profile
         self._owns = owns_transport
         self._clock = clock
         self._cv = threading.Condition()
@@ -102,9 +108,9 @@ class RosEnvironment:
         self._tasks: collections.deque[tuple[int | None, str, int]] = collections.deque()
         self._trigger_seq = 0
         self._faults: list[str] = []
-        self._task: Task | None = None
-        self._world: World | None = None
         self._geometry: dict[str, Any] = {}
+        self._observed: tuple[SceneGraph, tuple[str, ...], tuple[str, ...]] | None = None
+        self.last_command: str | None = None  # the command being executed (for a record of a failed turn)
         self._initial: P.WireGraph | None = None
         self._over_sent = True
         self._pending: tuple[int | None, str, P.WireGraph] | None = None
@@ -235,46 +241,54 @@ class RosEnvironment:
         if task.number is not None and number is not None and number != task.number:
             raise InfrastructureError(f"the simulator started config {number} ({query!r}) but the runner "
                                       f"expected config {task.number} ({task.id})")
-        self._task, self._world = task, World(task.graph)
+        super().reset(task)
         self._geometry = {n.id: n.geometry for n in task.graph.nodes if n.geometry is not None}
         self._initial = initial
         self._over_sent = False
+        self.last_command = None
         deadline = time.monotonic() + self.timing.graph_timeout
         while self.transport.subscribers(P.INSTRUCTION) == 0:  # outside the lock: it may be a service call
             if time.monotonic() > deadline:
                 raise InfrastructureError(f"nobody subscribes {P.INSTRUCTION} (the simulator is not listening)")
             time.sleep(0.02)
-        return self._graph_of(initial)
+        return self._show(initial)
 
-    def observe(self) -> SceneGraph:
-        return self._graph_of(self.latest())
-
-    def _validate(self, command: str, graph: SceneGraph) -> StepOutcome | str:
-        """A refusal/unparseable outcome, or the world model's message for a valid command."""
-        assert self._world is not None
+    def _show(self, g: P.WireGraph) -> SceneGraph:
+        """Make ``g`` the observation and the state (what the simulator shows is the truth here)."""
+        graph = self._graph_of(g)
         try:
-            cmd = parse_command(command)
-        except CommandParseError as exc:
-            return StepOutcome(Outcome.UNPARSEABLE, None, graph, message=str(exc))
-        world = self._world
-        try:
-            state = world.state_of(graph)
-        except SceneGraphError:  # the simulator shows other objects than the task: judge on what it shows
-            world = World(graph)
-            state = world.initial
-        act = world.resolve(cmd)
-        out = act if isinstance(act, WorldOutcome) else world.apply(state, act)
-        if not out.ok:
-            return StepOutcome(Outcome.REFUSED, command, graph, out.reason, out.message)
-        return out.message
+            state = self.world.state_of(graph)
+        except SceneGraphError as exc:
+            raise ProtocolError(f"the simulator's graph does not match the task: {exc}") from None
+        self.state = state
+        self._observed = (graph, g.nodes, g.edges)
+        self._view = (state, graph, g.nodes, g.edges)
+        return graph
 
-    def step(self, command: str) -> StepOutcome:
-        if self._world is None:
-            raise ConfigError("RosEnvironment.step before reset(task)")
+    def view(self) -> tuple[SceneGraph, tuple[str, ...], tuple[str, ...]]:
+        if self._observed is None:
+            raise ConfigError("RosEnvironment used before reset(task)")
+        return self._observed
+
+    def set_state(self, state: Any) -> None:
+        raise ConfigError("over ROS the world is the simulator's: robosr cannot displace objects in it "
+                          "(perturb mode needs the symbolic environment)")
+
+    def step_action(self, act: Action | WorldOutcome, command: str) -> StepOutcome:
+        """Refusals are decided here (never published); an accepted command goes to the simulator."""
+        self.last_command = command
+        if isinstance(act, WorldOutcome):
+            return super().step_action(act, command)
+        assert self.state is not None
+        predicted = self.world.apply(self.state, act)
+        if not predicted.ok:
+            return super().step_action(predicted, command)
+        out = self._remote(command, predicted)
+        self.last_action = act
+        return out
+
+    def _remote(self, command: str, predicted: WorldOutcome) -> StepOutcome:
         before = self.latest()
-        checked = self._validate(command, self._graph_of(before))
-        if isinstance(checked, StepOutcome):
-            return checked
         with self._cv:
             self._check()
             t_cmd = math.floor(self._clock() * 1000.0 + (self._offset or 0.0))
@@ -287,7 +301,6 @@ class RosEnvironment:
         triggered = self._wait_for(lambda: self._trigger_seq > trig0, self.timing.trigger_timeout)
         if triggered and self.timing.post_trigger:
             time.sleep(self.timing.post_trigger)
-
         same = (set(before.nodes), set(before.edges))
         hit: list[P.WireGraph] = []  # the graph that satisfied the wait, taken under the lock
 
@@ -309,13 +322,17 @@ class RosEnvironment:
             raise InfrastructureError(f"no fresh {P.SCENE_GRAPH} (timestamp after the command) within "
                                       f"{self.timing.graph_timeout} s of {'the trigger' if triggered else 'the timeout'}")
         after = hit[0]
-        graph = self._graph_of(after)
+        graph = self._show(after)
         if triggered:
             self.latencies.append(time.perf_counter() - t0)
-            return StepOutcome(Outcome.EXECUTED, command, graph, None, checked)
-        unchanged = (set(after.nodes), set(after.edges)) == same
-        msg = f"no {P.AGENT_TRIGGER} within {self.timing.trigger_timeout} s"
-        return StepOutcome(Outcome.NO_EFFECT if unchanged else Outcome.TIMEOUT, command, graph, None, msg)
+            status = Outcome.EXECUTED
+        else:
+            status = Outcome.NO_EFFECT if (set(after.nodes), set(after.edges)) == same else Outcome.TIMEOUT
+        expected = _NOTE_STATUS.get(predicted.note, Outcome.EXECUTED) if predicted.note else Outcome.EXECUTED
+        message = predicted.message if status is expected else (
+            f"{predicted.message}; the simulator " + (f"signalled completion on {P.AGENT_TRIGGER}" if triggered else
+                                                      f"sent no {P.AGENT_TRIGGER} within {self.timing.trigger_timeout} s"))
+        return StepOutcome(status, command, graph, None, message)
 
     def end_episode(self, final_text: str = "Episode over.") -> None:
         """Publish ``/agent_over`` (final text + the final graph); the simulator moves on."""
@@ -333,6 +350,7 @@ class RosEnvironment:
     def close(self) -> None:
         if not self._over_sent:
             self.end_episode()
+        super().close()
         if self._owns:
             self.transport.close()
 

@@ -66,19 +66,21 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
                      max_steps: int | None = None, instructions: Mapping[int, str] | None = None,
                      transport: str = "rosbridge", sim_timing: SimTiming = FAST_SIM,
                      agent_timing: AgentTiming = FAST_AGENT, env_factory: Callable[[], Any] | None = None,
-                     on_episode: Callable[[EpisodeRecord], None] | None = None,
+                     on_episode: Callable[[EpisodeRecord], None] | None = None, profile: str | None = None,
                      ) -> tuple[list[EpisodeRecord], list[SimEpisode], list[float]]:
     """Run ``tasks`` through a simulator node and the agent side over ``transport``; returns
     ``(records, simulator log, per-command latencies in s)``."""
+    from robosr.bench.runner import resolve_profile
     from robosr.ros.agent_node import AgentNode
 
     mode = Mode(mode)
+    prof = resolve_profile(mode, profile)
     shown_tasks = list(tasks)
     if instructions:
         shown_tasks = [dataclasses.replace(t, instruction=instructions[t.number])
                        if t.number is not None and t.number in instructions else t for t in tasks]
     sim_side, agent_side = _pair(transport)
-    sim_kwargs: dict[str, Any] = {"timing": sim_timing}
+    sim_kwargs: dict[str, Any] = {"timing": sim_timing, "profile": prof.value}
     if env_factory is not None:
         sim_kwargs["env_factory"] = env_factory
     sim = SimNode(sim_side, shown_tasks, **sim_kwargs)
@@ -92,7 +94,7 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
             sim_error.append(exc)
 
     node = AgentNode(agent_side, agent, tasks=list(tasks), mode=mode, seed=seed, max_steps=max_steps,
-                     timing=agent_timing, on_episode=on_episode, in_order=True)
+                     timing=agent_timing, on_episode=on_episode, in_order=True, profile=prof.value)
     thread = threading.Thread(target=play, name="robosr-sim", daemon=True)
     thread.start()
     try:
@@ -112,28 +114,26 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
                       mode: Mode | str = Mode.REFERENCE, seed: int = 0, out_dir: str | Path,
                       instructions: Mapping[int, str] | None = None, max_steps: int | None = None,
                       transport: str = "rosbridge", on_episode: Callable[[EpisodeRecord], None] | None = None,
-                      plots: bool = False) -> dict[str, Any]:
+                      plots: bool = False, profile: str | None = None) -> dict[str, Any]:
     """``robosr bench gsr --env ros``: resumable like :func:`~robosr.bench.runner.run_benchmark`."""
     from robosr.agents.base import agent_config
     from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
     from robosr.bench.report import build_summary, write_reports
-    from robosr.bench.runner import DEFAULT_MAX_STEPS
+    from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile
 
     mode = Mode(mode)
+    prof = resolve_profile(mode, profile)
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
     cfg = agent_config(agent_name, agent_options)
     options = dataclasses.asdict(cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions)
+    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions, prof)
     config["env"] = f"ros:{transport}"
     _check_run_file(out, config)
     path = out / EPISODES
-    from robosr.ros.episode import INFRA_PREFIX
-
     # an episode the machinery broke is unfinished: run it again
-    done = {r.task_id: r for r in load_episodes(path)
-            if r.seed == seed and not (r.error or "").startswith(INFRA_PREFIX)}
+    done = {r.task_id: r for r in load_episodes(path) if r.seed == seed and r.finished}
     for r in done.values():
         if on_episode is not None:
             on_episode(r)
@@ -148,7 +148,8 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
                 on_episode(rec)
 
         _, sim_logs, latencies = run_ros_episodes(todo, cfg.build(), mode=mode, seed=seed, max_steps=budget,
-                                                  instructions=instructions, transport=transport, on_episode=finish)
+                                                  instructions=instructions, transport=transport, on_episode=finish,
+                                                  profile=prof.value)
         atomic_write_json(out / "ros_latency.json", {"transport": transport, **latency_summary(latencies),
                                                      "simulator": [s.status.value for s in sim_logs]})
     records = [done[t.id] for t in tasks if t.id in done]

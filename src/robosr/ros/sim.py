@@ -1,5 +1,9 @@
 """The simulator node: robosr's world model plays GSR-bench's simulator on its topics.
 
+The world is any :class:`~robosr.bench.env.Environment` (default: the
+:class:`~robosr.bench.symbolic.SymbolicEnvironment` under the ``gsr`` profile,
+the benchmark's own rules and simulator effects).
+
 Auto-test loop (FORMAT.md §6): for each config in order — load it into the
 environment, publish the graph at 10 Hz, wait ``start_delay``, publish
 ``/task_cmd``; execute each ``/instruction`` through the environment and, when
@@ -21,7 +25,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from robosr.bench.env import Environment, Outcome
 from robosr.errors import ConfigError, ProtocolError
@@ -95,21 +99,12 @@ class SimEpisode:
     seconds: float = 0.0
 
 
-def _default_factory() -> Callable[[], Environment]:
-    return _default_env
-
-
-def _default_env() -> Environment:
-    from robosr.ros.worldenv import WorldEnvironment
-
-    return WorldEnvironment()
-
-
 @dataclass
 class SimNode:
     transport: Transport
     tasks: Sequence[Task]
-    env_factory: Callable[[], Environment] = field(default_factory=_default_factory)
+    env_factory: Callable[[], Environment] | None = None  # default: the world model under ``profile``
+    profile: str = "gsr"
     timing: SimTiming = field(default_factory=SimTiming)
     on_episode: Callable[[SimEpisode], None] | None = None
     log: Callable[[str], None] | None = None
@@ -118,7 +113,12 @@ class SimNode:
         self._events: queue.Queue[tuple[str, Any]] = queue.Queue()
         self._stop = threading.Event()
         self._stamp = _Stamps()
-        self.env = self.env_factory()
+        if self.env_factory is None:
+            from robosr.bench.symbolic import SymbolicEnvironment
+
+            self.env: Environment = cast("Environment", SymbolicEnvironment(self.profile))
+        else:
+            self.env = self.env_factory()
         for topic in (P.SCENE_GRAPH, P.TASK_CMD, P.AGENT_TRIGGER, P.SKILL_RESULT):
             self.transport.advertise(topic)
         for topic, kind in ((P.INSTRUCTION, "instruction"), (P.AGENT_OVER, "over"), (P.SKILL_REQUEST, "skill")):
