@@ -41,6 +41,11 @@ def _key(r: object) -> tuple:
             r.final_nodes, r.final_edges, r.official_progress, r.strict_progress)
 
 
+def _tp(recs: list) -> float:
+    defined = [r.official_progress for r in recs if r.official_progress is not None]
+    return sum(defined) / max(1, len(defined))
+
+
 def measure(transport: str, agent: str, per_cell: int) -> dict:
     tasks = load_gsr_tasks(sample_configs_path()) + generate_tasks(per_cell, 0)
     ref = [run_episode(t, build_agent(agent)) for t in tasks]
@@ -50,8 +55,7 @@ def measure(transport: str, agent: str, per_cell: int) -> dict:
     wall = time.perf_counter() - t0
     equal = [_key(a) == _key(b) for a, b in zip(ref, recs, strict=True)]
     return {"transport": transport, "agent": agent, "episodes": len(recs), "records_equal": sum(equal),
-            "task_progress_ros": sum(r.official_progress for r in recs) / len(recs),
-            "task_progress_in_process": sum(r.official_progress for r in ref) / len(ref),
+            "task_progress_ros": _tp(recs), "task_progress_in_process": _tp(ref),
             "simulator": sorted({s.status.value for s in sims}), "latency": latency_summary(lat),
             "seconds_per_episode": wall / len(recs)}
 

@@ -148,8 +148,10 @@ def ros_agent(
         t.close()
     from robosr.ros.harness import latency_summary
 
-    summary: dict[str, Any] = {"episodes": len(recs), "official_progress": (sum(r.official_progress for r in recs)
-                                                                            / len(recs)) if recs else None,
+    defined = [r.official_progress for r in recs if r.official_progress is not None]  # 0 of 0 is left out
+    summary: dict[str, Any] = {"episodes": len(recs),
+                               "official_progress": sum(defined) / len(defined) if defined else None,
+                               "unfinished": sum(not r.finished for r in recs),
                                "latency": latency_summary(node.env.latencies), "out": str(out)}
     typer.echo(json.dumps(summary))
 

@@ -115,7 +115,8 @@ class AgentNode:
             rec = run_env_episode(task, self.agent, self.env, mode=self.mode, seed=self.seed,
                                   max_steps=self.max_steps, instruction=shown)
             self.env.end_episode(final_text(rec))
-            self._say(f"  -> {rec.end_reason.value}, {rec.executed} executed, TP {rec.official_progress:.2f}"
+            self._say(f"  -> {rec.end_reason.value}, {rec.executed} executed, TP "
+                      + ("undefined" if rec.official_progress is None else f"{rec.official_progress:.2f}")
                       + (f", error: {rec.error}" if rec.error else ""))
             if self.out is not None:
                 append_jsonl(self.out, episode_to_json(rec))
