@@ -69,9 +69,11 @@ def test_bad_frames_get_a_status_and_the_connection_survives() -> None:
                 ws.send(frame)
                 reply = json.loads(ws.recv(timeout=5))
                 assert reply["op"] == "status" and reply["level"] in ("error", "warning"), reply
+            ws.send(json.dumps({"op": "advertise", "topic": "/camera", "type": "sensor_msgs/msg/Image"}))
             ws.send(json.dumps({"op": "call_service", "id": "c1", "service": "/rosapi/topics"}))
             reply = json.loads(ws.recv(timeout=5))
             assert reply["op"] == "service_response" and reply["id"] == "c1" and reply["result"] is True
+            assert "/camera" in reply["values"]["topics"]  # other topics are brokered as they are
     finally:
         server.close()
 

@@ -213,13 +213,19 @@ class RosbridgeServer:
             self._status(peer, "warning", f"op {op!r} is not supported by robosr's rosbridge server", op_id)
 
     def _type_ok(self, peer: _Peer, typ: Any, topic: str, op_id: Any) -> bool:
+        """Protocol topics must carry their std_msgs type; other topics are brokered whatever they carry."""
+        if topic not in TOPICS:
+            if isinstance(typ, str) and typ:
+                return True
+            self._status(peer, "error", f"topic {topic}: 'type' must be a message type name, got {typ!r}", op_id)
+            return False
         try:
             got = canonical_type(typ) if isinstance(typ, str) else None
         except Exception:
             got = None
-        want = TOPICS[topic].type if topic in TOPICS else None
-        if got is None or (want is not None and got != want):
-            self._status(peer, "error", f"topic {topic} has type {want or 'std_msgs/String'}, got {typ!r}", op_id)
+        want = TOPICS[topic].type
+        if got != want:
+            self._status(peer, "error", f"topic {topic} has type {want}, got {typ!r}", op_id)
             return False
         return True
 
