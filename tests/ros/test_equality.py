@@ -65,3 +65,31 @@ def test_bench_gsr_env_ros_writes_the_same_episodes(tmp_path: Path) -> None:
     assert lat["transport"] == "rosbridge" and lat["commands"] > 0 and lat["simulator"] == ["over"] * 9
     assert main(["bench", "gsr", "-a", "interpreter", "-o", str(b), "--no-plots", "--env", "ros"]) == 0  # resumes
     assert len(load(b)) == 9
+
+
+def test_without_configs_the_task_is_built_from_what_the_simulator_shows() -> None:
+    import threading
+
+    from robosr.ros.agent_node import AgentNode
+    from robosr.ros.rosbridge import RosbridgeClient, RosbridgeServer
+    from robosr.ros.sim import SimNode
+
+    tasks = load_gsr_tasks(sample_configs_path())
+    server = RosbridgeServer("127.0.0.1", 0)
+    client = RosbridgeClient(server.url)
+    sim = SimNode(server, tasks, timing=QUICK_SIM)
+    thread = threading.Thread(target=sim.run, daemon=True)
+    thread.start()
+    try:
+        recs = AgentNode(client, build_agent("interpreter"), timing=UNCONFIRMED).run(episodes=len(tasks))
+    finally:
+        sim.stop()
+        thread.join(10)
+        client.close()
+        server.close()
+    ref = [run_episode(t, build_agent("interpreter")) for t in tasks]
+    for a, b in zip(ref, recs, strict=True):
+        assert (b.task_id, b.suite, b.level, b.family) == (a.task_id, a.suite, a.level, a.family)
+        assert [s.command for s in b.steps] == [s.command for s in a.steps]
+        assert (b.final_edges, b.official_progress, b.strict_progress) == (a.final_edges, a.official_progress,
+                                                                           a.strict_progress)
