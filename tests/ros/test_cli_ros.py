@@ -66,6 +66,10 @@ def test_schema_and_env_commands(capsys: pytest.CaptureFixture[str]) -> None:
 def test_bad_options_are_config_errors(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "gsr", "-a", "planner", "--env", "gazebo"]) == 2
     assert "--env must be symbolic or ros" in capsys.readouterr().err
+    assert main(["bench", "gsr", "-a", "planner", "--env", "ros", "-j", "2"]) == 2
+    assert "--workers must be 1" in capsys.readouterr().err
+    assert main(["bench", "gsr", "-a", "planner", "--env", "ros", "--mode", "perturb"]) == 2
+    assert "perturb mode" in capsys.readouterr().err
     assert main(["ros", "sim", "--configs", "x.yaml", "--generate", "1"]) == 2
     assert "either --configs or --generate" in capsys.readouterr().err
     assert main(["ros", "sim", "--profile", "mujoco"]) == 2

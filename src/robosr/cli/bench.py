@@ -108,6 +108,8 @@ def bench_gsr(
         raise ConfigError("give either --configs or --generate, not both")
     if env not in ("symbolic", "ros"):
         raise ConfigError(f"--env must be symbolic or ros, got {env!r}")
+    if env == "ros" and workers != 1:
+        raise ConfigError("--env ros drives one simulator node: --workers must be 1")
     if env == "ros" and transport == "rclpy":
         from robosr.ros.rclpy_transport import reexec_in_netns
 

@@ -122,6 +122,8 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile
 
     mode = Mode(mode)
+    if mode is Mode.PERTURB:
+        raise ConfigError("perturb mode needs the in-process world model; over ROS use reference or feedback")
     prof = resolve_profile(mode, profile)
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
     cfg = agent_config(agent_name, agent_options)
