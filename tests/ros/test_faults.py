@@ -195,6 +195,9 @@ def test_runner_side_infrastructure_errors_leave_the_episode_unscored_by_the_age
     from robosr.ros.env import RosEnvironment
 
     env = RosEnvironment(client, AgentTiming(trigger_timeout=1, graph_timeout=0.3, task_timeout=0.3))
+    from robosr.bench.env import Environment
+
+    assert isinstance(env, Environment) and env.profile == "gsr"
     try:
         rec = run_env_episode(TASKS[0], build_agent("planner"), env)  # no simulator: no /task_cmd
     finally:
