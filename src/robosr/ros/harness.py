@@ -32,7 +32,8 @@ if TYPE_CHECKING:
 
 FAST_SIM = SimTiming(rate_hz=10.0, start_delay=0.0, next_delay=0.0, settle=0.0, episode_timeout=120.0,
                      subscriber_timeout=10.0)
-FAST_AGENT = AgentTiming(trigger_timeout=5.0, graph_timeout=5.0, task_timeout=30.0)
+# the local simulator answers in milliseconds; no_effect/timeout commands (never confirmed) cost the full wait
+FAST_AGENT = AgentTiming(trigger_timeout=1.0, graph_timeout=5.0, task_timeout=30.0)
 
 
 def latency_summary(latencies: Sequence[float]) -> dict[str, Any]:
