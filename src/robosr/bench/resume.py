@@ -42,6 +42,7 @@ class ReplayAgent:
         self.turns: tuple[StepRecord, ...] = tuple(s for s in record.steps if s.status is not StepStatus.ERROR)
         self.turn = 0
         self.mismatch: str | None = None
+        self.last_usage: object | None = None  # the replayed turn's recorded tokens, then the inner agent's
 
     def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None) -> None:
         self.turn = 0
@@ -50,7 +51,9 @@ class ReplayAgent:
     def act(self, obs: Observation) -> str:
         if self.turn >= len(self.turns):
             self.turn += 1
-            return self.inner.act(obs)
+            reply = self.inner.act(obs)
+            self.last_usage = getattr(self.inner, "last_usage", None)
+            return reply
         step = self.turns[self.turn]
         self.turn += 1
         nodes, edges = to_wire(obs.graph)
@@ -59,6 +62,7 @@ class ReplayAgent:
             raise ReplayMismatch(self.mismatch)
         replay: Callable[[Observation, str], None] = getattr(self.inner, "replay")  # noqa: B009
         replay(obs, step.reply)
+        self.last_usage = step.usage
         return step.reply
 
 

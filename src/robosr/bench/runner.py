@@ -114,7 +114,7 @@ def goal_roles(goal: Goal, initial: SceneGraph) -> tuple[tuple[str, ...], tuple[
     return tuple(n for n in ids if n in subjects), tuple(n for n in ids if n in targets)
 
 
-def _accepts_profile(agent: Agent) -> bool:
+def accepts_profile(agent: Agent) -> bool:
     try:
         params = inspect.signature(agent.reset).parameters
     except (TypeError, ValueError):
@@ -149,12 +149,12 @@ def run_episode(
     env = SymbolicEnvironment(prof)
     env.reset(task)
     shown = task.instruction if instruction is None else instruction
-    loop = _reference_loop if mode is Mode.REFERENCE else _robosr_loop
-    run = _Run(task, agent, env, mode, shown, budget, seed, perturb_probability)
+    loop = reference_loop if mode is Mode.REFERENCE else robosr_loop
+    run = EpisodeRun(task, agent, env, mode, shown, budget, seed, perturb_probability)
     try:
         t = time.perf_counter()
         priv = task if agent.privileged else None
-        if _accepts_profile(agent):
+        if accepts_profile(agent):
             agent.reset(shown, task.graph, priv, profile=prof.value)  # type: ignore[call-arg]
         else:
             agent.reset(shown, task.graph, priv)
@@ -168,7 +168,7 @@ def run_episode(
     if run.end is None:
         loop(run)
     t_score = time.perf_counter()
-    return _finish(run, t_start, t_score)
+    return finish_episode(run, t_start, t_score)
 
 
 def resolve_profile(mode: Mode, profile: Profile | str | None) -> Profile:
@@ -182,7 +182,7 @@ def resolve_profile(mode: Mode, profile: Profile | str | None) -> Profile:
     return profile_of(profile, Profile.ROBOSR)
 
 
-class _Run:
+class EpisodeRun:
     """Mutable state of one episode (the loops below fill it in)."""
 
     __slots__ = ("agent", "agent_seconds", "budget", "end", "env", "error", "mode", "p", "pending_usage", "seed",
@@ -242,7 +242,7 @@ _STATUS = {EnvOutcome.EXECUTED: StepStatus.EXECUTED, EnvOutcome.NO_EFFECT: StepS
 REPEAT_RUN = 6  # the 6th identical command in a row is refused by GSR-bench's guard
 
 
-def _reference_loop(run: _Run) -> None:
+def reference_loop(run: EpisodeRun) -> None:
     """GSR-bench's reference protocol (see the module docstring)."""
     env = run.env
     guard: list[str] = []  # parsed commands since the guard last fired
@@ -292,7 +292,7 @@ def _reference_loop(run: _Run) -> None:
         prev, prev_status = text, status.value
 
 
-def _robosr_loop(run: _Run) -> None:
+def robosr_loop(run: EpisodeRun) -> None:
     """Feedback and perturb modes (see the module docstring)."""
     env, world, mode = run.env, run.env.world, run.mode
     executed: list[str] = []
@@ -365,7 +365,7 @@ def _robosr_loop(run: _Run) -> None:
         feedback = None if status is StepStatus.EXECUTED else TIMED_OUT.format(cmd=text)
 
 
-def _finish(run: _Run, t_start: float, t_score: float) -> EpisodeRecord:
+def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRecord:
     run.attach_usage()
     task, agent, env = run.task, run.agent, run.env
     comp = env.comp
@@ -445,5 +445,6 @@ def with_instructions(tasks: Iterable[Task], instructions: Mapping[int, str] | N
     return out
 
 
-__all__ = ["DEFAULT_MAX_STEPS", "clear_cache", "goal_roles", "reply_is_end", "resolve_profile", "run_benchmark",
+__all__ = ["DEFAULT_MAX_STEPS", "EpisodeRun", "accepts_profile", "clear_cache", "finish_episode", "goal_roles",
+           "reference_loop", "reply_is_end", "resolve_profile", "robosr_loop", "run_benchmark",
            "run_episode", "with_instructions"]

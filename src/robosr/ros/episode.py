@@ -3,7 +3,7 @@
 The runner's own loops (:mod:`robosr.bench.runner`: the reference protocol
 under ``gsr``, feedback under either profile) drive the ROS environment, which
 is a :class:`~robosr.bench.symbolic.SymbolicEnvironment` whose state is what
-the simulator shows; scoring is the runner's :func:`~robosr.bench.runner._finish`.
+the simulator shows; scoring is the runner's :func:`~robosr.bench.runner.finish_episode`.
 So the record is the in-process runner's record whenever the simulator agrees
 with the world model.  What this adds is the machinery's failures: an
 :class:`~robosr.errors.InfrastructureError` while waiting for the task or
@@ -58,14 +58,14 @@ def run_env_episode(task: Task, agent: Agent, env: RosEnvironment, *, mode: Mode
     except InfrastructureError as exc:
         error = _infra(exc)
         SymbolicEnvironment.reset(env, task)  # the task's own initial state, for an unscored record
-    run = R._Run(task, agent, env, mode, shown, budget, seed, 0.0)
+    run = R.EpisodeRun(task, agent, env, mode, shown, budget, seed, 0.0)
     if error is not None:
         run.error, run.end = error, EndReason.INFRASTRUCTURE
     else:
         try:
             t = time.perf_counter()
             priv = task if agent.privileged else None
-            if R._accepts_profile(agent):
+            if R.accepts_profile(agent):
                 agent.reset(shown, task.graph, priv, profile=env.profile.value)  # type: ignore[call-arg]
             else:
                 agent.reset(shown, task.graph, priv)
@@ -77,7 +77,7 @@ def run_env_episode(task: Task, agent: Agent, env: RosEnvironment, *, mode: Mode
         except Exception as exc:
             run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.AGENT_ERROR
     if run.end is None:
-        loop = R._reference_loop if mode is Mode.REFERENCE else R._robosr_loop
+        loop = R.reference_loop if mode is Mode.REFERENCE else R.robosr_loop
         try:
             loop(run)
         except InfrastructureError as exc:  # raised by env.step: the turn in progress has no record yet
@@ -85,7 +85,7 @@ def run_env_episode(task: Task, agent: Agent, env: RosEnvironment, *, mode: Mode
             _, nodes, edges = env.view()
             run.steps.append(StepRecord(len(run.steps), nodes, edges, "", env.last_command, StepStatus.ERROR,
                                         message=run.error))
-    return R._finish(run, t_start, time.perf_counter())
+    return R.finish_episode(run, t_start, time.perf_counter())
 
 
 __all__ = ["final_text", "run_env_episode"]
