@@ -105,3 +105,15 @@ class TransportError(InfrastructureError):
 
 class ProtocolError(InfrastructureError):
     """A peer sent a message that breaks the topic protocol (malformed JSON, wrong type, missing field)."""
+
+
+class PerceptionError(RobosrError):
+    """Perception input or output is unusable (the message names the image, field or object)."""
+
+
+class CameraError(PerceptionError):
+    """A camera description (``camera.json``) is missing a field or holds an impossible value."""
+
+
+class FrameError(PerceptionError):
+    """An RGB-D frame is inconsistent: mismatched image sizes, NaN depth, empty or unlabelled masks."""

@@ -1,0 +1,1 @@
+"""RGB-D perception: observations to robosr scene graphs."""

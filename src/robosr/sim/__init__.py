@@ -1,0 +1,1 @@
+"""Ground truth for perception: layout of world states, a numpy ray caster, noise, clutter scenes."""
