@@ -1,0 +1,269 @@
+"""Per-instance point clouds and their fit: back-projection, cleaning, box fit, yaw, tilt, keypoints.
+
+Vectorised numpy over the whole image, then per instance on its points:
+
+* **cleaning**: the mask is eroded by one pixel (mask-edge bleed: boundary pixels mix the depth of
+  the object and what is behind it; an instance too small to survive keeps its raw pixels), pixels
+  without depth are dropped, and depth outliers outside ``[q1 - 3 IQR - 0.5, q3 + 3 IQR + 0.5]``
+  of the instance's camera z are removed;
+* **extent**: the top is the 99th percentile height; the vertical half extent is the category's body
+  size (GEOMETRY.md) — for assets that may lie on their side, the smallest resting half-height that
+  covers the observed vertical extent; an open lid box is recognised by its standing lid;
+* **footprint and yaw**: the minimum-area rectangle (2-degree search) of the points in the top band,
+  or the bounding square for cylinders; the long side is the body's local x;
+* **keypoints**: a mug's handle is the points beyond the body radius at handle height; it fixes the
+  mug's yaw and the ``handle`` keypoint a grasp controller needs;
+* **tilt**: for vertically elongated bodies, the principal axis of the points (PCA) gives the lean.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
+from robosr.perception.bodies import (
+    BODIES,
+    BOX_HALF,
+    CABINET_HALF,
+    DRAWER_LOCAL_Y,
+    DRAWER_TRAVEL,
+    LID_HALF,
+    MUG_HANDLE,
+    Shape,
+    body_of,
+    category_of,
+    resting_half_heights,
+)
+from robosr.perception.frame import Frame, Label
+from robosr.perception.objects import ObjectGeometry, cabinet_drawers, rotate_yaw, to_local
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from robosr.perception.camera import Camera
+
+MIN_POINTS = 6
+_ANGLES = None
+
+
+def erode_ids(ids: np.ndarray) -> np.ndarray:
+    """Instance ids with every pixel whose 4-neighbourhood is not all the same id set to 0."""
+    import numpy as np
+
+    out = ids.copy()
+    same = np.ones(ids.shape, dtype=bool)
+    same[1:, :] &= ids[1:, :] == ids[:-1, :]
+    same[:-1, :] &= ids[:-1, :] == ids[1:, :]
+    same[:, 1:] &= ids[:, 1:] == ids[:, :-1]
+    same[:, :-1] &= ids[:, :-1] == ids[:, 1:]
+    same[0, :] = same[-1, :] = False
+    same[:, 0] = same[:, -1] = False
+    out[~same] = 0
+    return out
+
+
+def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, np.ndarray]:
+    """Cleaned world points (N, 3) of every labelled instance (see the module docstring)."""
+    import numpy as np
+
+    ids = frame.masks[::stride, ::stride]
+    depth = frame.depth[::stride, ::stride]
+    eroded = erode_ids(frame.masks)[::stride, ::stride] if stride == 1 else erode_ids(ids)
+    out: dict[int, np.ndarray] = {}
+    raw_counts = np.bincount(ids.ravel(), minlength=1) if ids.size else np.zeros(1, dtype=np.int64)
+    ero_counts = np.bincount(eroded.ravel(), minlength=len(raw_counts))
+    small = {int(i) for i in np.flatnonzero((ero_counts[: len(raw_counts)] < MIN_POINTS) & (raw_counts > 0)) if i}
+    use = eroded.copy()
+    if small:
+        keep = np.isin(ids, list(small))
+        use[keep] = ids[keep]
+    valid = (use > 0) & (depth > 0)
+    vs, us = np.nonzero(valid)
+    if not len(vs):
+        return out
+    sel = use[vs, us]
+    z = depth[vs, us]
+    order = np.argsort(sel, kind="stable")
+    sel, us, vs, z = sel[order], us[order], vs[order], z[order]
+    pts = camera.back_project(us * stride + (stride - 1) / 2, vs * stride + (stride - 1) / 2, z)
+    uniq, starts = np.unique(sel, return_index=True)
+    bounds = list(starts[1:]) + [len(sel)]
+    for i, a, b in zip(uniq, starts, bounds):
+        zz = z[a:b]
+        q1, q3 = np.percentile(zz, [25, 75])
+        iqr = q3 - q1
+        ok = (zz >= q1 - 3 * iqr - 0.5) & (zz <= q3 + 3 * iqr + 0.5)
+        out[int(i)] = pts[a:b][ok]
+    return out
+
+
+def _min_area_rect(xz: np.ndarray) -> tuple[float, float, float, float, float]:
+    """``(cx, cz, theta, e1, e2)``: centre, angle of the first side from +x (towards +z), half sides."""
+    import numpy as np
+
+    global _ANGLES
+    if _ANGLES is None:
+        _ANGLES = np.radians(np.arange(0.0, 90.0, 2.0))
+    ang = _ANGLES
+    d1 = np.stack([np.cos(ang), np.sin(ang)])  # (2, A)
+    d2 = np.stack([-np.sin(ang), np.cos(ang)])
+    p1, p2 = xz @ d1, xz @ d2
+    w1 = p1.max(0) - p1.min(0)
+    w2 = p2.max(0) - p2.min(0)
+    k = int(np.argmin(w1 * w2))
+    m1 = (p1[:, k].max() + p1[:, k].min()) / 2
+    m2 = (p2[:, k].max() + p2[:, k].min()) / 2
+    c = m1 * d1[:, k] + m2 * d2[:, k]
+    return float(c[0]), float(c[1]), float(ang[k]), float(w1[k] / 2), float(w2[k] / 2)
+
+
+def _wrap(a: float, period: float) -> float:
+    return (a + period / 2) % period - period / 2
+
+
+def resolve_category(label: str) -> tuple[str, str | None]:
+    """``(category, asset)`` of a segmenter's category word (an asset id names its body)."""
+    if label in ("cube", "mug", "box", "lid_box", "drawer", "cabinet", "item", "bowl", "plate", "book", "can"):
+        return label, None
+    if label in BODIES:
+        return category_of(label), label
+    return "item", None
+
+
+def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_min: float = math.radians(12),
+               tilt_max: float = math.radians(65)) -> ObjectGeometry:
+    """Geometry of one instance from its cleaned points (``name`` is left empty for the tracker)."""
+    import numpy as np
+
+    category, asset = resolve_category(label.category)
+    body = body_of(category, asset)
+    y = pts[:, 1]
+    y_top, y_low = (float(v) for v in np.percentile(y, [99, 1]))
+    extent = y_top - y_low
+    hx, hy, hz = body.half
+    generic = asset is None and category not in BODIES  # no body size known: measure it
+    state = None
+    if category == "lid_box":
+        is_open = extent > 14.0
+        state = "open" if is_open else "closed"
+        cy = y_top - (BOX_HALF[1] + 2 * LID_HALF[2] if is_open else BOX_HALF[1] + 2 * LID_HALF[1])
+    elif generic:
+        hy = max(extent / 2, 0.2)
+        cy = y_top - hy
+    else:
+        if body.rests_on_any_face:
+            opts = sorted(resting_half_heights(body))
+            hy = next((h for h in opts if 2 * h >= extent - 0.4), opts[-1])
+            if hy != body.half[1]:
+                rest = sorted((v for v in body.half), reverse=True)
+                rest.remove(hy)
+                hx, hz = rest[0], rest[1]
+        cy = y_top - hy
+    band = min(1.0, hy) if category != "lid_box" else 1.0
+    top_sel = pts[y > (y_top - band if state != "open" else cy + BOX_HALF[1] - band)]
+    if state == "open":
+        top_sel = top_sel[top_sel[:, 1] < cy + BOX_HALF[1] + 0.5]
+    if len(top_sel) < 4:
+        top_sel = pts
+    xz = top_sel[:, [0, 2]]
+    yaw = 0.0
+    tilt = 0.0
+    keypoints: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    if body.shape is Shape.CYLINDER and hy == body.half[1]:
+        cx = float((xz[:, 0].max() + xz[:, 0].min()) / 2)
+        cz = float((xz[:, 1].max() + xz[:, 1].min()) / 2)
+    else:
+        cx, cz, theta, e1, e2 = _min_area_rect(xz)
+        if e1 < e2:
+            theta += math.pi / 2
+        yaw = _wrap(-theta, math.pi / 2 if category == "cube" else math.pi)
+        if generic:
+            hx, hz = max(e1, e2), min(e1, e2)
+    if any(k == "handle" for k, _ in body.keypoints) and hy == body.half[1]:
+        d = pts[:, [0, 2]] - np.array([cx, cz])
+        r = np.hypot(d[:, 0], d[:, 1])
+        h = pts[(r > body.half[0] + 0.45) & (np.abs(pts[:, 1] - cy) < 1.6)]
+        if len(h) >= 3:
+            v = h[:, [0, 2]].mean(0) - np.array([cx, cz])
+            yaw = math.atan2(-float(v[1]), float(v[0]))
+            kp = rotate_yaw(MUG_HANDLE, yaw)
+            keypoints = (("handle", (cx + kp[0], cy + kp[1], cz + kp[2])),)
+    centre = (cx, cy, cz)
+    if body.shape is Shape.BOX and body.rests_on_any_face and hy == body.half[1] and hy > 1.25 * max(hx, hz) \
+            and len(pts) >= 10:
+        lean = _lean(pts, camera_pos, hz)
+        if lean is not None and tilt_min <= lean[0] <= tilt_max:
+            tilt, yaw, centre = lean
+    return ObjectGeometry("", category, centre, (hx, hy, hz), yaw, label.colour, asset, state=state, tilt=tilt,
+                          keypoints=keypoints, score=label.score, pixels=len(pts))
+
+
+def _lean(pts: np.ndarray, camera_pos: Sequence[float], hz: float) -> tuple[float, float, tuple[float, float, float]] | None:
+    """``(tilt, yaw, centre)`` of a leaning elongated body from the principal axes of its points."""
+    import numpy as np
+
+    mean = pts.mean(0)
+    cov = np.cov((pts - mean).T)
+    _, v = np.linalg.eigh(cov)
+    axis = v[:, 2] if v[1, 2] >= 0 else -v[:, 2]
+    tilt = math.acos(min(1.0, float(axis[1])))
+    if math.hypot(axis[0], axis[2]) < 1e-6:
+        return None
+    yaw = math.atan2(float(axis[0]), float(axis[2]))
+    s = (pts - mean) @ axis
+    mid = mean + axis * (s.max() + s.min()) / 2
+    normal = v[:, 0]
+    if float(normal @ (mid - np.asarray(camera_pos))) < 0:
+        normal = -normal
+    c = mid + normal * hz
+    return tilt, yaw, (float(c[0]), float(c[1]), float(c[2]))
+
+
+def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) -> ObjectGeometry:
+    """Give a fitted cabinet its drawers: part from the height in the cabinet, open when slid out.
+
+    The cabinet's front is the side its drawers are seen on (its yaw is flipped by pi if needed); a
+    drawer that was not seen is reported closed (the belief keeps what was last seen)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    yaw = cabinet.yaw
+    locals_ = [np.array([to_local(tuple(p), cabinet.centre, yaw) for p in pts[:: max(1, len(pts) // 200)]])
+               for pts in drawer_pts if len(pts)]
+    if locals_ and float(np.mean(np.concatenate([lp[:, 2] for lp in locals_]))) < 0:
+        yaw = _wrap(yaw + math.pi, 2 * math.pi)
+        locals_ = [lp * np.array([-1.0, 1.0, -1.0]) for lp in locals_]
+    opened: set[str] = set()
+    for lp in locals_:
+        part = min(DRAWER_LOCAL_Y, key=lambda k: abs(DRAWER_LOCAL_Y[k] - float(np.median(lp[:, 1]))))
+        if float(np.percentile(lp[:, 2], 95)) > CABINET_HALF[2] + DRAWER_TRAVEL / 2:
+            opened.add(part)
+    return replace(cabinet, yaw=yaw, drawers=cabinet_drawers(cabinet.centre, yaw, opened))
+
+
+def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label], camera: Camera) -> dict[
+        int, ObjectGeometry]:
+    """Fit every instance; drawers are folded into the nearest cabinet."""
+    import numpy as np
+
+    out: dict[int, ObjectGeometry] = {}
+    drawers: list[np.ndarray] = []
+    for i, pts in points.items():
+        if len(pts) < 3:
+            continue
+        if resolve_category(labels[i].category)[0] == "drawer":
+            drawers.append(pts)
+            continue
+        out[i] = fit_object(pts, labels[i], camera.position)
+    cabinets = [i for i, o in out.items() if o.category == "cabinet"]
+    for i in cabinets:
+        mine = [d for d in drawers if len(cabinets) == 1
+                or min(cabinets, key=lambda j: float(np.linalg.norm(np.array(out[j].centre) - d.mean(0)))) == i]
+        out[i] = attach_drawers(out[i], mine)
+    return out
+
+
+__all__ = ["MIN_POINTS", "attach_drawers", "erode_ids", "fit_instances", "fit_object", "instance_points",
+           "resolve_category"]
