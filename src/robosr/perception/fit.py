@@ -44,6 +44,8 @@ if TYPE_CHECKING:
     from robosr.perception.camera import Camera
 
 MIN_POINTS = 6
+TOP_BAND = 2.0
+"""The top height is the median of the points within this of the 97th height percentile (scene units)."""
 _ANGLES = None
 
 
@@ -139,10 +141,17 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     category, asset = resolve_category(label.category)
     body = body_of(category, asset)
     y = pts[:, 1]
-    y_top, y_low = (float(v) for v in np.percentile(y, [99, 1]))
+    p97, y_low = (float(v) for v in np.percentile(y, [97, 1]))
+    y_top = float(np.median(y[y > p97 - TOP_BAND]))  # robust to depth noise: the top face's median height
     extent = y_top - y_low
     hx, hy, hz = body.half
     generic = asset is None and category not in BODIES  # no body size known: measure it
+    if body.shape is Shape.BOX and body.rests_on_any_face and hy > 1.25 * max(hx, hz) and len(pts) >= 10:
+        lean = _lean(pts, camera_pos, hz)
+        if lean is not None and tilt_min <= lean[0] <= tilt_max:  # an upright body leaning on something
+            tilt, yaw, centre = lean
+            return ObjectGeometry("", category, centre, body.half, yaw, label.colour, asset, tilt=tilt,
+                                  score=label.score, pixels=len(pts))
     state = None
     if category == "lid_box":
         is_open = extent > 14.0
@@ -160,26 +169,43 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
                 rest.remove(hy)
                 hx, hz = rest[0], rest[1]
         cy = y_top - hy
-    band = min(1.0, hy) if category != "lid_box" else 1.0
-    top_sel = pts[y > (y_top - band if state != "open" else cy + BOX_HALF[1] - band)]
-    if state == "open":
-        top_sel = top_sel[top_sel[:, 1] < cy + BOX_HALF[1] + 0.5]
-    if len(top_sel) < 4:
-        top_sel = pts
-    xz = top_sel[:, [0, 2]]
+    cylinder = body.shape is Shape.CYLINDER and hy == body.half[1]
+    if cylinder:
+        sel = pts[y > y_top - min(1.0, hy)]
+    else:  # the whole visible body above its support gives the footprint
+        sel = pts[y > cy - hy + 0.3]
+        if state == "open":
+            sel = sel[sel[:, 1] < cy + BOX_HALF[1] + 0.5]
+    if len(sel) < 4:
+        sel = pts
+    xz = sel[:, [0, 2]]
+    cam = np.array([camera_pos[0], camera_pos[2]], dtype=float)
     yaw = 0.0
     tilt = 0.0
     keypoints: tuple[tuple[str, tuple[float, float, float]], ...] = ()
-    if body.shape is Shape.CYLINDER and hy == body.half[1]:
-        cx = float((xz[:, 0].max() + xz[:, 0].min()) / 2)
-        cz = float((xz[:, 1].max() + xz[:, 1].min()) / 2)
+    if cylinder:
+        lo, hi = xz.min(0), xz.max(0)
+        c = (lo + hi) / 2
+        for a in (0, 1):  # amodal completion: a partly hidden disk extends away from the camera
+            e = (hi[a] - lo[a]) / 2
+            if e < hx - 0.3:
+                c[a] += math.copysign(hx - e, c[a] - cam[a])
+        cx, cz = float(c[0]), float(c[1])
     else:
         cx, cz, theta, e1, e2 = _min_area_rect(xz)
+        u1, u2 = np.array([math.cos(theta), math.sin(theta)]), np.array([-math.sin(theta), math.cos(theta)])
         if e1 < e2:
             theta += math.pi / 2
+            u1, u2, e1, e2 = u2, -u1, e2, e1
         yaw = _wrap(-theta, math.pi / 2 if category == "cube" else math.pi)
         if generic:
-            hx, hz = max(e1, e2), min(e1, e2)
+            hx, hz = e1, e2
+        else:  # amodal completion with the body's size: the hidden part lies away from the camera
+            c = np.array([cx, cz])
+            for u, e, prior in ((u1, e1, hx), (u2, e2, hz)):
+                if e < prior - 0.4:
+                    c = c + math.copysign(prior - e, float(u @ (c - cam))) * u
+            cx, cz = float(c[0]), float(c[1])
     if any(k == "handle" for k, _ in body.keypoints) and hy == body.half[1]:
         d = pts[:, [0, 2]] - np.array([cx, cz])
         r = np.hypot(d[:, 0], d[:, 1])
@@ -190,11 +216,6 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
             kp = rotate_yaw(MUG_HANDLE, yaw)
             keypoints = (("handle", (cx + kp[0], cy + kp[1], cz + kp[2])),)
     centre = (cx, cy, cz)
-    if body.shape is Shape.BOX and body.rests_on_any_face and hy == body.half[1] and hy > 1.25 * max(hx, hz) \
-            and len(pts) >= 10:
-        lean = _lean(pts, camera_pos, hz)
-        if lean is not None and tilt_min <= lean[0] <= tilt_max:
-            tilt, yaw, centre = lean
     return ObjectGeometry("", category, centre, (hx, hy, hz), yaw, label.colour, asset, state=state, tilt=tilt,
                           keypoints=keypoints, score=label.score, pixels=len(pts))
 
@@ -205,7 +226,9 @@ def _lean(pts: np.ndarray, camera_pos: Sequence[float], hz: float) -> tuple[floa
 
     mean = pts.mean(0)
     cov = np.cov((pts - mean).T)
-    _, v = np.linalg.eigh(cov)
+    w, v = np.linalg.eigh(cov)
+    if w[2] < 1.3 * w[1]:
+        return None  # not elongated enough to have a direction
     axis = v[:, 2] if v[1, 2] >= 0 else -v[:, 2]
     tilt = math.acos(min(1.0, float(axis[1])))
     if math.hypot(axis[0], axis[2]) < 1e-6:

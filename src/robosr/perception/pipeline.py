@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -21,31 +22,44 @@ if TYPE_CHECKING:
     from robosr.perception.frame import Frame
 
 OCCLUSION_DEPTH_MARGIN = 0.5
-"""A neighbouring pixel of another instance is in front when it is this much closer (scene units)."""
+"""A pixel of another instance hides a body point when it is this much closer (scene units)."""
 
 
-def occluders(masks: np.ndarray, depth: np.ndarray, min_pixels: int) -> dict[int, set[int]]:
-    """Instance -> instances seen in front of it along their shared mask boundary."""
+def _samples(o: ObjectGeometry, n: int = 7) -> np.ndarray:
+    """Points filling the object's fitted body (amodal: hidden parts included)."""
+    import numpy as np
+
+    g = (np.arange(n) + 0.5) / n * 2 - 1
+    local = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3) * np.asarray(o.half)
+    if o.category in ("mug", "can", "bowl", "plate") and not o.tilt:
+        local = local[local[:, 0] ** 2 + local[:, 2] ** 2 <= o.half[0] ** 2]
+    c, s = math.cos(o.yaw), math.sin(o.yaw)
+    ct, st = math.cos(o.tilt), math.sin(o.tilt)
+    r = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) @ np.array([[1, 0, 0], [0, ct, -st], [0, st, ct]])
+    return local @ r.T + np.asarray(o.centre)
+
+
+def occluders(objs: Mapping[int, ObjectGeometry], masks: np.ndarray, depth: np.ndarray, camera: Camera,
+              min_fraction: float) -> dict[int, set[int]]:
+    """Instance -> instances in front of at least ``min_fraction`` of its fitted (amodal) body's projection."""
     import numpy as np
 
     out: dict[int, set[int]] = {}
-    pairs = []
-    for a_sl, b_sl in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
-                       ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
-        ia, ib = masks[a_sl], masks[b_sl]
-        za, zb = depth[a_sl], depth[b_sl]
-        edge = (ia != ib) & (ia > 0) & (ib > 0) & (za > 0) & (zb > 0)
-        front_b = edge & (zb < za - OCCLUSION_DEPTH_MARGIN)
-        front_a = edge & (za < zb - OCCLUSION_DEPTH_MARGIN)
-        pairs.append(np.stack([ia[front_b], ib[front_b]], 1))
-        pairs.append(np.stack([ib[front_a], ia[front_a]], 1))
-    allp = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
-    if not len(allp):
-        return out
-    uniq, counts = np.unique(allp, axis=0, return_counts=True)
-    for (a, b), c in zip(uniq, counts):
-        if c >= min_pixels:
-            out.setdefault(int(a), set()).add(int(b))
+    h, w = masks.shape
+    for i, o in objs.items():
+        u, v, z = camera.project(_samples(o))
+        ok = (z > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+        if not ok.any():
+            continue
+        uu, vv = u[ok].astype(np.int64), v[ok].astype(np.int64)
+        ids, d = masks[vv, uu], depth[vv, uu]
+        front = (ids != i) & (ids > 0) & (d > 0) & (d < z[ok] - OCCLUSION_DEPTH_MARGIN)
+        if not front.any():
+            continue
+        js, counts = np.unique(ids[front], return_counts=True)
+        for j, c in zip(js, counts):
+            if c >= min_fraction * ok.sum() and int(j) in objs:
+                out.setdefault(i, set()).add(int(j))
     return out
 
 
@@ -79,7 +93,7 @@ class Perceiver:
         named = self.tracker.assign([fitted[i] for i in ids])
         by_id = dict(zip(ids, named))
         if self.rules.spatial:
-            occ = occluders(masks, frame.depth, self.rules.tolerances.occlusion_min_pixels)
+            occ = occluders(by_id, masks, frame.depth, camera, self.rules.tolerances.occlusion_min_fraction)
             by_id = {i: replace(o, occluded_by=tuple(sorted(by_id[j].name for j in occ.get(i, ()) if j in by_id)))
                      for i, o in by_id.items()}
         objs = tuple(by_id[i] for i in ids)

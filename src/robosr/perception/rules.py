@@ -56,7 +56,7 @@ class Tolerances:
     tilt_min_deg: float = 12.0  # lean from vertical beyond which an object is tilted
     tilt_max_deg: float = 65.0  # beyond this it is lying, not leaning
     contact_gap: float = 1.2  # a tilted object's top within this of the object it leans on
-    occlusion_min_pixels: int = 8  # contact pixels where the occluder is in front (front end)
+    occlusion_min_fraction: float = 0.04  # share of an object's amodal projection another one hides
 
 
 def _in_drawer(o: ObjectGeometry, cabinets: Sequence[ObjectGeometry], tol: Tolerances) -> str | None:

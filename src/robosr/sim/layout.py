@@ -30,6 +30,9 @@ from robosr.schema.graph import Edge, Node, SceneGraph
 from robosr.schema.vocab import TABLE
 
 _CONTAINERS = ("box", "lid_box", "drawer", "bowl", "plate")
+ON_RIM_MIN_HEIGHT = 4.0
+"""Objects lower than this resting on an open box's rim are within the analyser's in-box band (its
+``top < box top + 3`` test): GSR cannot tell them from objects inside, so such states are left out."""
 
 
 @dataclass
@@ -73,6 +76,8 @@ def representable(graph: SceneGraph) -> bool:
                     return False
             elif not (tgt.category == "box" or (tgt.category == "lid_box" and tgt.state == "closed")):
                 return False
+            elif tgt.category == "box" and 2 * body_of(sub.category, _asset(sub)).half[1] < ON_RIM_MIN_HEIGHT:
+                return False  # a cube on an open box's rim is at the analyser's in-box threshold
     return True
 
 
