@@ -194,6 +194,11 @@ def default_camera(width: int = 640, height: int = 480) -> Camera:
     return Camera.look_at((0.0, 95.0, 100.0), (0.0, 0.0, 2.0), width=width, height=height, fov_x_deg=75.0)
 
 
+def overhead_camera(width: int = 640, height: int = 480) -> Camera:
+    """A steep view (about 65 degrees down) of the whole table: box walls hide little of their contents."""
+    return Camera.look_at((0.0, 125.0, 58.0), (0.0, 0.0, 0.0), width=width, height=height, fov_x_deg=80.0)
+
+
 def _check_matrix(m: Any, n: int, name: str) -> None:
     ok = isinstance(m, tuple) and len(m) == n and all(isinstance(r, tuple) and len(r) == n for r in m)
     if not ok:
@@ -202,4 +207,4 @@ def _check_matrix(m: Any, n: int, name: str) -> None:
         raise CameraError(f"{name} holds a non-finite value")
 
 
-__all__ = ["CAMERA_FORMAT", "CAMERA_VERSION", "DEFAULT_DEPTH_PNG_SCALE", "Camera", "default_camera"]
+__all__ = ["CAMERA_FORMAT", "CAMERA_VERSION", "DEFAULT_DEPTH_PNG_SCALE", "Camera", "default_camera", "overhead_camera"]

@@ -259,11 +259,13 @@ def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) ->
         yaw = _wrap(yaw + math.pi, 2 * math.pi)
         locals_ = [lp * np.array([-1.0, 1.0, -1.0]) for lp in locals_]
     opened: set[str] = set()
+    seen: set[str] = set()
     for lp in locals_:
         part = min(DRAWER_LOCAL_Y, key=lambda k: abs(DRAWER_LOCAL_Y[k] - float(np.median(lp[:, 1]))))
+        seen.add(part)
         if float(np.percentile(lp[:, 2], 95)) > CABINET_HALF[2] + DRAWER_TRAVEL / 2:
             opened.add(part)
-    return replace(cabinet, yaw=yaw, drawers=cabinet_drawers(cabinet.centre, yaw, opened))
+    return replace(cabinet, yaw=yaw, drawers=cabinet_drawers(cabinet.centre, yaw, opened, seen))
 
 
 def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label], camera: Camera) -> dict[

@@ -42,6 +42,7 @@ class DrawerGeometry:
     half: Vec
     yaw: float
     is_open: bool
+    seen: bool = True  # False: not visible in this frame (its state is a default, not an observation)
 
     @property
     def bottom(self) -> float:
@@ -52,14 +53,15 @@ class DrawerGeometry:
         return self.centre[1] + self.half[1]
 
 
-def cabinet_drawers(centre: Vec, yaw: float, open_parts: frozenset[str] | set[str]) -> tuple[DrawerGeometry, ...]:
+def cabinet_drawers(centre: Vec, yaw: float, open_parts: frozenset[str] | set[str],
+                    seen: frozenset[str] | set[str] | None = None) -> tuple[DrawerGeometry, ...]:
     """The three approximated drawers of a cabinet at ``centre``/``yaw``; open ones slid out along local +z."""
     out = []
     for part in DRAWER_PARTS:
         is_open = part in open_parts
         off = rotate_yaw((0.0, DRAWER_LOCAL_Y[part], DRAWER_LOCAL_Z + (DRAWER_TRAVEL if is_open else 0.0)), yaw)
         c = (centre[0] + off[0], centre[1] + off[1], centre[2] + off[2])
-        out.append(DrawerGeometry(part, c, DRAWER_HALF, yaw, is_open))
+        out.append(DrawerGeometry(part, c, DRAWER_HALF, yaw, is_open, seen is None or part in seen))
     return tuple(out)
 
 

@@ -21,6 +21,7 @@ from robosr.registry import Registry
 from robosr.schema.graph import AABB, Edge, Geometry, Node, Pose, SceneGraph
 from robosr.schema.vocab import TABLE
 from robosr.schema.wire import make_node
+from robosr.world.belief import UNSEEN
 
 BOXES = ("box", "lid_box")
 DISHES = ("bowl", "plate")
@@ -192,7 +193,8 @@ def assemble(objs: Sequence[ObjectGeometry], edges: dict[str, Edge], spatial: Se
         nodes.append(_node(o))
         for d in o.drawers:
             nodes.append(make_node(f"{o.name}/{d.part}", "open" if d.is_open else "closed",
-                                   geometry=Geometry(Pose(d.centre, d.yaw))))
+                                   geometry=Geometry(Pose(d.centre, d.yaw)),
+                                   extra_attributes=None if d.seen else {UNSEEN: "true"}))
     ordered = sorted(range(len(objs)), key=lambda i: _edge_rank(objs[i]))
     loc = [edges[objs[i].name] for i in ordered if objs[i].name in edges]
     part_of = [Edge(f"{o.name}/{d.part}", "part_of", o.name) for o in objs for d in o.drawers]
@@ -249,4 +251,4 @@ class FullRules(RuleSetConfig):
         return RuleSet(self.tolerances, spatial=True)
 
 
-__all__ = ["RULE_SETS", "FullRules", "GsrRules", "RuleSet", "RuleSetConfig", "Tolerances", "assemble", "locate"]
+__all__ = ["RULE_SETS", "UNSEEN", "FullRules", "GsrRules", "RuleSet", "RuleSetConfig", "Tolerances", "assemble", "locate"]

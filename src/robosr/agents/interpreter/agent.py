@@ -2,7 +2,7 @@
 
 State-consistency correction: after each command the agent knows the state the
 world model predicts (``expected``); the next observation is compared with it
-via :meth:`World.state_of`.  A mismatch (an object dropped back on the table,
+via :meth:`World.state_of` and :func:`robosr.world.consistency.state_discrepancies`.  A mismatch (an object dropped back on the table,
 moved elsewhere, a drawer closed, a refused command) is recorded as a
 :class:`Correction` the runner can read from :attr:`InterpreterAgent.corrections`,
 and the plan is recomputed from the *observed* state.  The selection of
@@ -22,6 +22,7 @@ from robosr.errors import GoalError, SceneGraphError
 from robosr.planning.search import PlanStatus, plan
 from robosr.prompts import END, robosr_action_answer
 from robosr.schema.graph import SceneGraph
+from robosr.world.consistency import state_discrepancies
 from robosr.world.goals import GroundGoal, ground
 from robosr.world.model import Action, State, World
 
@@ -57,25 +58,9 @@ class Correction:
                 "differences": list(self.differences)}
 
 
-def _where(world: World, state: State, i: int) -> str:
-    c = state.loc[i]
-    if c < 0:
-        return "nowhere"
-    p = c >> 2
-    parent = "hand" if p >= world.n else world.names[p]
-    return f"{('on', 'in', 'out')[c & 3]} {parent}"
-
-
 def state_differences(world: World, expected: State, observed: State) -> tuple[str, ...]:
-    out = []
-    for i, name in enumerate(world.names):
-        if expected.loc[i] != observed.loc[i]:
-            out.append(f"{name}: expected {_where(world, expected, i)}, observed {_where(world, observed, i)}")
-        if world.openable[i] and (expected.opened >> i & 1) != (observed.opened >> i & 1):
-            want = "open" if expected.opened >> i & 1 else "closed"
-            got = "open" if observed.opened >> i & 1 else "closed"
-            out.append(f"{name}: expected {want}, observed {got}")
-    return tuple(out)
+    """Readable differences (see :func:`robosr.world.consistency.state_discrepancies` for the typed ones)."""
+    return tuple(str(d) for d in state_discrepancies(world, expected, observed))
 
 
 class InterpreterAgent:

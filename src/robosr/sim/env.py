@@ -1,0 +1,121 @@
+"""``PerceivedEnvironment``: any environment, observed through render -> perceive -> belief.
+
+It wraps an inner :class:`robosr.bench.env.Environment` that owns the true state (the symbolic
+world model, a simulator) and replaces what the agent sees: after every reset, step and observe the
+true graph is laid out (:func:`robosr.sim.layout.layout`, incremental), rendered from the camera,
+corrupted at the noise level, perceived (names from the tracker, not from the truth) and merged into a
+:class:`~robosr.world.belief.Belief`; the belief graph is the observation.
+
+Commands name perceived objects.  They are grounded the way a robot grounds them — by place: each
+name is the object at that perceived position (optimal assignment of the frame's perceived objects to
+the laid-out bodies on 3D centroids, :func:`robosr.perception.metrics.match_names`), and the inner
+environment executes the command on those objects.  A name perception never produced is passed
+through unchanged (the inner environment refuses it as unknown).  Outcomes (status, reason) are the
+inner environment's.
+"""
+
+from __future__ import annotations
+
+import re
+import zlib
+from typing import TYPE_CHECKING
+
+from robosr.bench.env import StepOutcome
+from robosr.perception.camera import Camera, overhead_camera
+from robosr.perception.metrics import match_names
+from robosr.perception.pipeline import Perceiver
+from robosr.perception.rules import RULE_SETS
+from robosr.schema.graph import SceneGraph
+from robosr.sim.layout import Layout, layout
+from robosr.sim.noise import apply_noise, noise_level
+from robosr.sim.scene import build_scene, render_scene
+from robosr.world.belief import Belief
+
+if TYPE_CHECKING:
+    from robosr.bench.env import Environment
+    from robosr.tasks.task import Task
+
+_NAME = re.compile(r"[\w/-]+")
+
+
+class PerceivedEnvironment:
+    """See the module docstring; ``noise`` is ``clean``/``moderate``/``heavy``; the default camera is
+    :func:`~robosr.perception.camera.overhead_camera` (a robot looks down steeply at its workspace)."""
+
+    def __init__(self, inner: Environment, *, noise: str = "clean", camera: Camera | None = None,
+                 rules: str = "gsr", seed: int = 0, stride: int = 1) -> None:
+        noise_level(noise)  # validates the name
+        self.inner = inner
+        self.profile = inner.profile
+        self.noise = noise
+        self.camera = camera or overhead_camera()
+        self.rules = RULE_SETS.get(rules)().build()
+        self.seed = seed
+        self.stride = stride
+        self.frames = 0
+        self.ms: list[float] = []
+        self._layout: Layout | None = None
+        self._belief = Belief()
+        self._perceiver = Perceiver(rules=self.rules, stride=stride)
+        self._truth: SceneGraph | None = None
+        self._to_true: dict[str, str] = {}
+        self._graph: SceneGraph | None = None
+        self._task_key = ""
+
+    # -- the Environment protocol -------------------------------------------------------------
+    def reset(self, task: Task) -> SceneGraph:
+        truth = self.inner.reset(task)
+        self._layout = None
+        self._belief = Belief()
+        self._perceiver = Perceiver(rules=self.rules, stride=self.stride)
+        self._to_true = {}
+        self._task_key = task.id
+        return self._see(truth)
+
+    def observe(self) -> SceneGraph:
+        truth = self.inner.observe()
+        if self._graph is not None and truth == self._truth:
+            return self._graph
+        return self._see(truth)
+
+    def step(self, command: str) -> StepOutcome:
+        grounded = self.ground(command)
+        out = self.inner.step(grounded)
+        graph = self._see(out.graph) if out.graph != self._truth else (self._graph or self._see(out.graph))
+        return StepOutcome(out.status, command if out.command is None else self.unground(out.command), graph,
+                           out.reason, self.unground(out.message))
+
+    def close(self) -> None:
+        self.inner.close()
+
+    # -- internals --------------------------------------------------------------------------------
+    def ground(self, text: str) -> str:
+        """The command with perceived names replaced by the objects at those places."""
+        return _NAME.sub(lambda m: self._to_true.get(m.group(0), m.group(0)), text)
+
+    def unground(self, text: str) -> str:
+        back = {v: k for k, v in self._to_true.items()}
+        return _NAME.sub(lambda m: back.get(m.group(0), m.group(0)), text)
+
+    def _see(self, truth: SceneGraph) -> SceneGraph:
+        self._layout = layout(truth, self._layout)
+        objects = self._layout.objects()
+        frame, _ = render_scene(build_scene(objects), self.camera)
+        noisy = apply_noise(frame, self.noise, zlib.crc32(f"{self.seed}:{self._task_key}:{self.frames}".encode()))
+        self.frames += 1
+        p = self._perceiver.perceive(noisy, self.camera)
+        self.ms.append(p.ms)
+        names = match_names(list(p.objects), objects)
+        for o in p.objects:
+            if o.name in names:
+                for k in [k for k, v in self._to_true.items() if v == names[o.name] and k != o.name]:
+                    del self._to_true[k]
+                self._to_true[o.name] = names[o.name]
+                for d in o.drawers:
+                    self._to_true[f"{o.name}/{d.part}"] = f"{names[o.name]}/{d.part}"
+        self._truth = truth
+        self._graph = self._belief.update(p.graph)
+        return self._graph
+
+
+__all__ = ["PerceivedEnvironment"]
