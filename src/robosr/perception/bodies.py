@@ -12,6 +12,7 @@ graph from bare config positions picks the one that puts the body on a surface b
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from enum import StrEnum
 
 from robosr.schema.vocab import DEFAULT_CATEGORIES
@@ -101,6 +102,7 @@ def body_of(category: str, asset: str | None = None) -> Body:
     return BODIES.get(body_key(category, asset), DEFAULT_ITEM)
 
 
+@cache
 def category_of(asset: str) -> str:
     """robosr category of an asset id (``milk`` -> ``item``, ``red_bowl`` -> ``bowl``)."""
     return DEFAULT_CATEGORIES.infer(asset).category

@@ -36,7 +36,7 @@ from robosr.perception.bodies import (
     resting_half_heights,
 )
 from robosr.perception.frame import Frame, Label
-from robosr.perception.objects import ObjectGeometry, cabinet_drawers, rotate_yaw, to_local
+from robosr.perception.objects import ObjectGeometry, cabinet_drawers, rotate_yaw
 
 if TYPE_CHECKING:
     import numpy as np
@@ -86,7 +86,7 @@ def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, 
         return out
     sel = use[vs, us]
     z = depth[vs, us]
-    order = np.argsort(sel, kind="stable")
+    order = np.argsort(sel.astype(np.uint16) if sel.max() < 65536 else sel, kind="stable")  # radix sort
     sel, us, vs, z = sel[order], us[order], vs[order], z[order]
     pts = camera.back_project(us * stride + (stride - 1) / 2, vs * stride + (stride - 1) / 2, z)
     uniq, starts = np.unique(sel, return_index=True)
@@ -105,6 +105,13 @@ def _min_area_rect(xz: np.ndarray) -> tuple[float, float, float, float, float]:
     import numpy as np
 
     global _ANGLES
+    if len(xz) > 12:
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            xz = xz[ConvexHull(xz).vertices]  # the rectangle only depends on the hull
+        except QhullError:
+            pass  # degenerate (collinear) points: use them all
     if _ANGLES is None:
         _ANGLES = np.radians(np.arange(0.0, 90.0, 2.0))
     ang = _ANGLES
@@ -148,7 +155,9 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     generic = asset is None and category not in BODIES  # no body size known: measure it
     if body.shape is Shape.BOX and body.rests_on_any_face and hy > 1.25 * max(hx, hz) and len(pts) >= 10:
         lean = _lean(pts, camera_pos, hz)
-        if lean is not None and tilt_min <= lean[0] <= tilt_max:  # an upright body leaning on something
+        span = float(np.percentile(pts[:, 1], 99) - np.percentile(pts[:, 1], 1))
+        if lean is not None and tilt_min <= lean[0] <= tilt_max and \
+                span >= 0.7 * 2 * (hy * math.cos(lean[0]) + hz * math.sin(lean[0])):  # upright, leaning on something
             tilt, yaw, centre = lean
             return ObjectGeometry("", category, centre, body.half, yaw, label.colour, asset, tilt=tilt,
                                   score=label.score, pixels=len(pts))
@@ -253,8 +262,9 @@ def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) ->
     import numpy as np
 
     yaw = cabinet.yaw
-    locals_ = [np.array([to_local(tuple(p), cabinet.centre, yaw) for p in pts[:: max(1, len(pts) // 200)]])
-               for pts in drawer_pts if len(pts)]
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])  # world offset -> cabinet frame (yaw^-1)
+    locals_ = [(pts - np.asarray(cabinet.centre)) @ rot.T for pts in drawer_pts if len(pts)]
     if locals_ and float(np.mean(np.concatenate([lp[:, 2] for lp in locals_]))) < 0:
         yaw = _wrap(yaw + math.pi, 2 * math.pi)
         locals_ = [lp * np.array([-1.0, 1.0, -1.0]) for lp in locals_]

@@ -54,13 +54,15 @@ class Frame:
             raise FrameError(f"RGB image is {self.rgb.shape[1]}x{self.rgb.shape[0]} but depth is {w}x{h}")
         if camera is not None and (camera.width, camera.height) != (w, h):
             raise FrameError(f"camera is {camera.width}x{camera.height} but the images are {w}x{h}")
-        bad = int(np.count_nonzero(~np.isfinite(self.depth)))
+        bad = 0 if np.isfinite(self.depth).all() else int(np.count_nonzero(~np.isfinite(self.depth)))
         if bad:
             raise FrameError(f"depth has {bad} NaN/inf pixel(s); mark missing depth with 0")
         if np.any(self.depth < 0):
             raise FrameError("depth has negative values; depth is camera z (>= 0, 0 = missing)")
-        ids, counts = np.unique(self.masks, return_counts=True)
-        present = {int(i): int(c) for i, c in zip(ids, counts) if i != 0}
+        if self.masks.size and int(self.masks.min()) < 0:
+            raise FrameError("mask image has negative ids; ids are 0 (background) or positive instance ids")
+        counts = np.bincount(self.masks.ravel()) if self.masks.size else np.zeros(1, dtype=np.int64)
+        present = {int(i): int(counts[i]) for i in np.flatnonzero(counts) if i != 0}
         unlabelled = sorted(set(present) - set(self.labels))
         if unlabelled:
             raise FrameError(f"mask ids {unlabelled[:10]} have no label in the masks sidecar")
