@@ -21,19 +21,19 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import time  # noqa: E402
-from typing import Any  # noqa: E402
+import argparse
+import json
+import time
+from typing import Any
 
-from robosr.perception.camera import default_camera  # noqa: E402
-from robosr.perception.metrics import Summary  # noqa: E402
-from robosr.perception.pipeline import Perceiver  # noqa: E402
-from robosr.perception.rules import RULE_SETS  # noqa: E402
-from robosr.schema.wire import from_wire  # noqa: E402
-from robosr.sim.evaluate import clutter_cases, config_cases, evaluate_case, task_cases  # noqa: E402
-from robosr.sim.layout import layout  # noqa: E402
-from robosr.sim.scene import build_scene, render_scene  # noqa: E402
+from robosr.perception.camera import default_camera
+from robosr.perception.metrics import Summary
+from robosr.perception.pipeline import Perceiver
+from robosr.perception.rules import RULE_SETS
+from robosr.schema.wire import from_wire
+from robosr.sim.evaluate import clutter_cases, config_cases, evaluate_case, task_cases
+from robosr.sim.layout import layout
+from robosr.sim.scene import build_scene, render_scene
 
 
 def twenty_objects() -> Any:
@@ -82,8 +82,8 @@ def accuracy(cases: list[Any], noise: str, stride: int = 1) -> dict[str, Any]:
 
 
 def closed_loop(noise: str, max_steps: int = 14) -> dict[str, float]:
-    from robosr.agents.interpreter import InterpreterAgent
     from robosr.agents.base import Observation
+    from robosr.agents.interpreter import InterpreterAgent
     from robosr.bench.env import Outcome, StepOutcome
     from robosr.sim.env import PerceivedEnvironment
     from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path

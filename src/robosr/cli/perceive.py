@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import typer
 
@@ -31,7 +31,7 @@ def perceive_frame(
     masks: Annotated[Path, typer.Option("--masks", help="instance-id PNG with a .json label sidecar")],
     camera: Annotated[Path, typer.Option("--camera", help="camera.json")],
     out: Annotated[Path, typer.Option("--out", "-o", help="graph.json to write (objects.json beside it)")],
-    rgb: Annotated[Optional[Path], typer.Option("--rgb", help="RGB image (optional)")] = None,
+    rgb: Annotated[Path | None, typer.Option("--rgb", help="RGB image (optional)")] = None,
     rules: Annotated[str, typer.Option("--rules", help="rule set: gsr | full")] = "gsr",
     stride: Annotated[int, typer.Option("--stride", help="pixel stride")] = 1,
 ) -> None:
@@ -108,9 +108,9 @@ def gsr_render(
 @perceive_app.command("eval")
 def perceive_eval(
     out: Annotated[Path, typer.Option("--out", "-o", help="folder for summary.json and frames.jsonl")],
-    configs: Annotated[Optional[Path], typer.Option("--configs", help="GSR-bench saved_configs.yaml")] = None,
-    generate: Annotated[Optional[int], typer.Option("--generate", help="N generated tasks (plus walk states)")] = None,
-    clutter: Annotated[Optional[int], typer.Option("--clutter", help="N clutter scenes (full rule set)")] = None,
+    configs: Annotated[Path | None, typer.Option("--configs", help="GSR-bench saved_configs.yaml")] = None,
+    generate: Annotated[int | None, typer.Option("--generate", help="N generated tasks (plus walk states)")] = None,
+    clutter: Annotated[int | None, typer.Option("--clutter", help="N clutter scenes (full rule set)")] = None,
     source: Annotated[str, typer.Option("--from", help="render | poses")] = "render",
     noise: Annotated[str, typer.Option("--noise", help="clean | moderate | heavy")] = "clean",
     workers: Annotated[int, typer.Option("--workers", help="processes")] = 1,

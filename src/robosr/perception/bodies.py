@@ -12,8 +12,8 @@ graph from bare config positions picks the one that puts the body on a surface b
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 from enum import StrEnum
+from functools import cache
 
 from robosr.schema.vocab import DEFAULT_CATEGORIES
 

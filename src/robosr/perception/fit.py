@@ -18,6 +18,7 @@ Vectorised numpy over the whole image, then per instance on its points:
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
@@ -108,10 +109,8 @@ def _min_area_rect(xz: np.ndarray) -> tuple[float, float, float, float, float]:
     if len(xz) > 12:
         from scipy.spatial import ConvexHull, QhullError
 
-        try:
+        with contextlib.suppress(QhullError):  # degenerate (collinear) points: use them all
             xz = xz[ConvexHull(xz).vertices]  # the rectangle only depends on the hull
-        except QhullError:
-            pass  # degenerate (collinear) points: use them all
     if _ANGLES is None:
         _ANGLES = np.radians(np.arange(0.0, 90.0, 2.0))
     ang = _ANGLES

@@ -208,7 +208,8 @@ def layout(graph: SceneGraph, previous: Layout | None = None) -> Layout:
             pose = replace(old, state=tmpl.state)
         elif same and old is not None and p is not None and p in prev.poses and p in out.poses:
             a, b = prev.poses[p].centre, out.poses[p].centre
-            pose = replace(old, centre=tuple(o + (bb - aa) for o, aa, bb in zip(old.centre, a, b)), state=tmpl.state)
+            shifted = (old.centre[0] + b[0] - a[0], old.centre[1] + b[1] - a[1], old.centre[2] + b[2] - a[2])
+            pose = replace(old, centre=shifted, state=tmpl.state)
             moved.add(name)
         else:
             moved.add(name)
