@@ -140,7 +140,7 @@ def resolve_category(label: str) -> tuple[str, str | None]:
 
 
 def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_min: float = math.radians(12),
-               tilt_max: float = math.radians(65)) -> ObjectGeometry:
+               tilt_max: float = math.radians(65), support_y: float | None = None) -> ObjectGeometry:
     """Geometry of one instance from its cleaned points (``name`` is left empty for the tracker)."""
     import numpy as np
 
@@ -172,6 +172,8 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
         if body.rests_on_any_face:
             opts = sorted(resting_half_heights(body))
             hy = next((h for h in opts if 2 * h >= extent - 0.4), opts[-1])
+            if support_y is not None and y_top - 2 * hy - support_y > 1.0:  # bottom hidden: stands on the table?
+                hy = next((h for h in opts if abs(y_top - 2 * h - support_y) < 1.0), hy)
             if hy != body.half[1]:
                 rest = sorted((v for v in body.half), reverse=True)
                 rest.remove(hy)
@@ -277,8 +279,21 @@ def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) ->
     return replace(cabinet, yaw=yaw, drawers=cabinet_drawers(cabinet.centre, yaw, opened, seen))
 
 
-def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label], camera: Camera) -> dict[
-        int, ObjectGeometry]:
+def support_height(frame: Frame, camera: Camera, step: int = 8) -> float | None:
+    """Height of the dominant support plane (the table) from background pixels: the median height of
+    a sparse sample of pixels that have depth but no instance."""
+    import numpy as np
+
+    ids, depth = frame.masks[::step, ::step], frame.depth[::step, ::step]
+    vs, us = np.nonzero((ids == 0) & (depth > 0))
+    if len(vs) < 20:
+        return None
+    pts = camera.back_project(us * step + 0.0, vs * step + 0.0, depth[vs, us])
+    return float(np.median(pts[:, 1]))
+
+
+def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label], camera: Camera,
+                  support_y: float | None = None) -> dict[int, ObjectGeometry]:
     """Fit every instance; drawers are folded into the nearest cabinet."""
     import numpy as np
 
@@ -290,7 +305,7 @@ def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label],
         if resolve_category(labels[i].category)[0] == "drawer":
             drawers.append(pts)
             continue
-        out[i] = fit_object(pts, labels[i], camera.position)
+        out[i] = fit_object(pts, labels[i], camera.position, support_y=support_y)
     cabinets = [i for i, o in out.items() if o.category == "cabinet"]
     for i in cabinets:
         mine = [d for d in drawers if len(cabinets) == 1
@@ -299,5 +314,5 @@ def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label],
     return out
 
 
-__all__ = ["MIN_POINTS", "attach_drawers", "erode_ids", "fit_instances", "fit_object", "instance_points",
+__all__ = ["MIN_POINTS", "TOP_BAND", "attach_drawers", "support_height", "erode_ids", "fit_instances", "fit_object", "instance_points",
            "resolve_category"]

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
-from robosr.perception.fit import fit_instances, instance_points
+from robosr.perception.fit import fit_instances, instance_points, support_height
 from robosr.perception.objects import ObjectGeometry
 from robosr.perception.rules import RULE_SETS, RuleSet
 from robosr.perception.segment import SEGMENTERS, Segmenter
@@ -88,7 +88,7 @@ class Perceiver:
 
         seg = _Frame(frame.depth, masks, labels, frame.rgb)
         points = instance_points(seg, camera, self.stride)
-        fitted = fit_instances(points, labels, camera)
+        fitted = fit_instances(points, labels, camera, support_height(seg, camera))
         ids = list(fitted)
         named = self.tracker.assign([fitted[i] for i in ids])
         by_id = dict(zip(ids, named))
