@@ -72,7 +72,7 @@ def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, 
 
     ids = frame.masks[::stride, ::stride]
     depth = frame.depth[::stride, ::stride]
-    eroded = erode_ids(frame.masks)[::stride, ::stride] if stride == 1 else erode_ids(ids)
+    eroded = erode_ids(frame.masks)[::stride, ::stride]
     out: dict[int, np.ndarray] = {}
     raw_counts = np.bincount(ids.ravel(), minlength=1) if ids.size else np.zeros(1, dtype=np.int64)
     ero_counts = np.bincount(eroded.ravel(), minlength=len(raw_counts))
