@@ -6,8 +6,10 @@
 * **accuracy**: ``robosr perceive eval`` figures on the 9 sample configs and on generated tasks
   (initial + reachable states), clean and moderate, observable graph (full-graph recall beside it);
 * **clutter**: per-relation F1 of ``adjacent``, ``tilted_against``, ``partially_occluded``;
-* **closed loop** (``--loop``): the ``interpreter`` agent on the sample configs, its Task Progress with
-  symbolic observations vs through ``PerceivedEnvironment`` at ``moderate`` noise.
+* **closed loop** (``--loop``): the ``interpreter`` agent on the sample configs (feedback and reference
+  modes; at most 14 commands), its Task Progress (official judge, final true state) with symbolic
+  observations vs through ``PerceivedEnvironment`` at ``moderate`` noise, starting from the given
+  initial graph and from perception alone.
 
 Prints a table, then one JSON line ``{"bench": "perception", ...}``.  Options: ``--repeat N``,
 ``--generate N`` (tasks, default 9), ``--clutter N`` (default 10), ``--loop``, ``--quick``.
@@ -81,7 +83,7 @@ def accuracy(cases: list[Any], noise: str, stride: int = 1) -> dict[str, Any]:
     return doc
 
 
-def closed_loop(noise: str, max_steps: int = 14) -> dict[str, float]:
+def closed_loop(noise: str, initial: str = "given", max_steps: int = 14) -> dict[str, float]:
     from robosr.agents.base import Observation
     from robosr.agents.interpreter import InterpreterAgent
     from robosr.bench.env import Outcome, StepOutcome
@@ -114,7 +116,7 @@ def closed_loop(noise: str, max_steps: int = 14) -> dict[str, float]:
     result: dict[str, float] = {}
     tasks = load_gsr_tasks(sample_configs_path())
     for label, make in (("symbolic", lambda: Symbolic()), ("perceived", lambda: PerceivedEnvironment(
-            Symbolic(), noise=noise))):
+            Symbolic(), noise=noise, initial=initial))):
         for mode in ("feedback", "reference"):
             progress = []
             for task in tasks:
@@ -178,8 +180,9 @@ def main() -> None:
                    for r in ("adjacent", "tilted_against", "partially_occluded")}
             print(f"clutter   {noise:8s} frames {a['frames']:3d}  F1 {a['edge_f1']:.3f}  {rel}")
     if args.loop:
-        report["closed_loop_moderate"] = closed_loop("moderate")
-        print("closed loop (interpreter, sample configs, moderate):", report["closed_loop_moderate"])
+        for initial in ("given", "perceived"):
+            report[f"closed_loop_moderate_{initial}"] = r = closed_loop("moderate", initial)
+            print(f"closed loop (interpreter, 9 sample configs, moderate noise, initial={initial}):", r)
     print(json.dumps(report))
 
 

@@ -94,6 +94,14 @@ def test_belief_keeps_what_a_closed_lid_hides_and_consistency_flags_perturbation
     assert [(d.kind, d.obj) for d in found] == [(DiscrepancyKind.DISPLACED, mover)]
 
 
+def test_open_world_start_does_not_know_hidden_objects() -> None:
+    env = PerceivedEnvironment(Symbolic(), camera=CAMERA, initial="perceived")
+    g = env.reset(_task(141))  # milk, popcorn and the book are inside covered, stacked boxes
+    assert "milk" not in g and "short_cabinet" in g
+    given = PerceivedEnvironment(Symbolic(), camera=CAMERA).reset(_task(141))
+    assert "milk(in)blue_box" in to_wire(given)[1]
+
+
 def test_moderate_noise_level_is_validated() -> None:
     from robosr.errors import ConfigError
 

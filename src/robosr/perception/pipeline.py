@@ -91,7 +91,10 @@ class Perceiver:
         fitted = fit_instances(points, labels, camera, support_height(seg, camera))
         ids = list(fitted)
         named = self.tracker.assign([fitted[i] for i in ids])
-        by_id = dict(zip(ids, named))
+        by_name = {o.name: o for o in named}
+        kept = [i for i, o in zip(ids, self.tracker.last_names) if o is not None]
+        by_id = {i: by_name[n] for i, n in zip(ids, self.tracker.last_names) if n is not None}
+        ids = kept
         if self.rules.spatial:
             occ = occluders(by_id, masks, frame.depth, camera, self.rules.tolerances.occlusion_min_fraction)
             by_id = {i: replace(o, occluded_by=tuple(sorted(by_id[j].name for j in occ.get(i, ()) if j in by_id)))

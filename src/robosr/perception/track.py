@@ -51,8 +51,20 @@ def assignment(a: Sequence[tuple[float, float, float]], b: Sequence[tuple[float,
 
 @dataclass
 class Tracker:
+    """``closed``: the set of objects is known (``seed``); detections matching no track are dropped.
+    ``swap_gate``: a detection this close to a left-over track of another family keeps that track
+    (a label or colour error of the segmenter on an object that did not move)."""
+
     gate: float = 6.0
+    swap_gate: float = 2.5
+    closed: bool = False
     tracks: dict[str, tuple[str, tuple[float, float, float]]] = field(default_factory=dict)  # name -> (family, centre)
+    last_names: list[str | None] = field(default_factory=list, init=False)  # per detection of the last frame
+
+    def seed(self, objs: Sequence[ObjectGeometry]) -> None:
+        """Start from known objects (names and places), e.g. a map of the scene."""
+        for o in objs:
+            self.tracks[o.name] = (family(o), o.centre)
 
     def _new_name(self, fam: str, o: ObjectGeometry) -> str:
         if o.category in ("cube", "mug") and o.asset is None:
@@ -76,6 +88,12 @@ class Tracker:
         named: dict[int, str] = {j: names[i] for i, j in pairs}
         used = set(named.values())
         left_tracks = [n for n in names if n not in used]
+        left_dets = [j for j in range(len(objs)) if j not in named]
+        swaps = assignment([self.tracks[n][1] for n in left_tracks], [objs[j].centre for j in left_dets],
+                           [""] * len(left_tracks), [""] * len(left_dets), self.swap_gate)
+        for i, k in swaps:
+            named[left_dets[k]] = left_tracks[i]
+        left_tracks = [n for n in left_tracks if n not in set(named.values())]
         for j in sorted((j for j in range(len(objs)) if j not in named), key=lambda j: objs[j].centre):
             cands = [n for n in left_tracks if self.tracks[n][0] == det_fam[j]]
             if cands:
@@ -84,14 +102,30 @@ class Tracker:
                 left_tracks.remove(best)
         order = sorted(range(len(objs)), key=lambda j: (det_fam[j], objs[j].centre[0], objs[j].centre[2]))
         for j in order:
-            if j not in named:
+            if j not in named and not self.closed:
                 named[j] = self._new_name(det_fam[j], objs[j])
                 self.tracks[named[j]] = (det_fam[j], objs[j].centre)
+        self.last_names = [named.get(j) for j in range(len(objs))]
         out = []
         for j, o in enumerate(objs):
-            self.tracks[named[j]] = (det_fam[j], o.centre)
-            out.append(o.with_name(named[j]))
+            if j not in named:
+                continue  # closed world: not an object of the scene
+            fam = self.tracks[named[j]][0] if named[j] in self.tracks else det_fam[j]
+            self.tracks[named[j]] = (fam, o.centre)
+            out.append(self._as_track(o.with_name(named[j]), fam, det_fam[j]))
         return out
+
+    @staticmethod
+    def _as_track(o: ObjectGeometry, fam: str, seen: str) -> ObjectGeometry:
+        """A detection kept on a track of another family takes the track's colour (its label was wrong)."""
+        if fam == seen or o.asset is not None:
+            return o
+        colour, _, kind = fam.partition("_")
+        if kind == o.category:
+            from dataclasses import replace
+
+            return replace(o, colour=colour)
+        return o
 
 
 __all__ = ["Tracker", "assignment", "family"]

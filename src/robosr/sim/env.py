@@ -6,6 +6,13 @@ true graph is laid out (:func:`robosr.sim.layout.layout`, incremental), rendered
 corrupted at the noise level, perceived (names from the tracker, not from the truth) and merged into a
 :class:`~robosr.world.belief.Belief`; the belief graph is the observation.
 
+``initial="given"`` (default; GSR-bench hands every agent its initial scene graph) starts from the
+true initial graph, as a robot with a map of its scene: the tracker is seeded with
+the objects' names and places and keeps to them (closed world), and the belief starts from that
+graph; perception then updates it frame by frame.  ``initial="perceived"`` starts from nothing: the
+first frame is all the agent knows, objects hidden at the start (inside covered boxes) appear only
+when uncovered, and every spurious detection becomes an object (open world).
+
 Commands name perceived objects.  They are grounded the way a robot grounds them — by place: each
 name is the object at that perceived position (optimal assignment of the frame's perceived objects to
 the laid-out bodies on 3D centroids, :func:`robosr.perception.metrics.match_names`), and the inner
@@ -21,6 +28,7 @@ import zlib
 from typing import TYPE_CHECKING
 
 from robosr.bench.env import StepOutcome
+from robosr.errors import ConfigError
 from robosr.perception.camera import Camera, overhead_camera
 from robosr.perception.metrics import match_names
 from robosr.perception.pipeline import Perceiver
@@ -43,8 +51,11 @@ class PerceivedEnvironment:
     :func:`~robosr.perception.camera.overhead_camera` (a robot looks down steeply at its workspace)."""
 
     def __init__(self, inner: Environment, *, noise: str = "clean", camera: Camera | None = None,
-                 rules: str = "gsr", seed: int = 0, stride: int = 1) -> None:
+                 rules: str = "gsr", seed: int = 0, stride: int = 1, initial: str = "given") -> None:
         noise_level(noise)  # validates the name
+        if initial not in ("perceived", "given"):
+            raise ConfigError(f"initial must be 'perceived' or 'given', got {initial!r}")
+        self.initial = initial
         self.inner = inner
         self.profile = inner.profile
         self.noise = noise
@@ -70,18 +81,22 @@ class PerceivedEnvironment:
         self._perceiver = Perceiver(rules=self.rules, stride=self.stride)
         self._to_true = {}
         self._task_key = task.id
+        if self.initial == "given":  # a map of the scene at the start: names, places, what is hidden
+            self._layout = layout(truth)
+            self._perceiver.tracker.seed(self._layout.objects())
+            self._perceiver.tracker.closed = True
+            self._belief.update(truth)
+            self._to_true = {n: n for n in truth.ids}
         return self._see(truth)
 
     def observe(self) -> SceneGraph:
-        truth = self.inner.observe()
-        if self._graph is not None and truth == self._truth:
-            return self._graph
-        return self._see(truth)
+        """A fresh frame of the inner environment's current state, merged into the belief."""
+        return self._see(self.inner.observe())
 
     def step(self, command: str) -> StepOutcome:
         grounded = self.ground(command)
         out = self.inner.step(grounded)
-        graph = self._see(out.graph) if out.graph != self._truth else (self._graph or self._see(out.graph))
+        graph = self._see(out.graph)  # a new frame every turn (new sensor noise), moved or not
         return StepOutcome(out.status, command if out.command is None else self.unground(out.command), graph,
                            out.reason, self.unground(out.message))
 

@@ -30,6 +30,8 @@ from robosr.schema.graph import Edge, Node, SceneGraph
 from robosr.schema.vocab import TABLE
 
 _CONTAINERS = ("box", "lid_box", "drawer", "bowl", "plate")
+DISH_CLEARANCE = 3.5
+"""Objects sharing a box with a bowl or plate stay this far from its centre (the analyser's dish radius is 2.5)."""
 ON_RIM_MIN_HEIGHT = 4.0
 """Objects lower than this resting on an open box's rim are within the analyser's in-box band (its
 ``top < box top + 3`` test): GSR cannot tell them from objects inside, so such states are left out."""
@@ -68,8 +70,12 @@ def representable(graph: SceneGraph) -> bool:
         sub = graph.get(e.subject)
         if tgt is None or sub is None:
             return False
-        if e.relation == "in" and tgt.category not in _CONTAINERS:
-            return False
+        if e.relation == "in" and (tgt.category not in _CONTAINERS or sub.category in ("box", "lid_box", "cabinet")):
+            return False  # boxes are only ever on something to the analyser
+        if e.relation == "in" and tgt.category in ("bowl", "plate"):
+            where = graph.location(tgt.id)
+            if where is not None and where.object != TABLE:
+                return False  # on a dish inside a box, the box is the closer container to the analyser
         if e.relation == "on":
             if sub.category in ("box", "lid_box"):
                 if tgt.category not in ("box", "lid_box"):
@@ -160,6 +166,10 @@ def _place_in(o: ObjectGeometry, c: ObjectGeometry, inside: list[ObjectGeometry]
         if drawer is None and (abs(x - centre[0]) > 11.0 or abs(z - centre[2]) > 7.0):
             continue
         clear = min((math.hypot(x - o.centre[0], z - o.centre[2]) - r - _footprint(o) for o in inside), default=99.0)
+        near_dish = any(math.hypot(x - o.centre[0], z - o.centre[2]) < DISH_CLEARANCE for o in inside
+                        if o.category in ("bowl", "plate") or cand.category in ("bowl", "plate"))
+        if near_dish:
+            continue  # it would read as inside the bowl or plate
         if clear >= 0.4:
             return _at(cand, x, floor, z)
         if best is None or clear > best[0]:
