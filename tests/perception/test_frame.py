@@ -82,3 +82,14 @@ def test_png_depth_and_masks_round_trip(tmp_path: Path) -> None:
         {"id": 7, "category": "cube", "name": "red_cube1"}]}))
     with pytest.raises(FrameError, match="only id, category, colour, score"):
         load_masks(tmp_path / "m.png")
+
+
+def test_perception_and_sim_import_no_heavy_libraries() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, robosr.perception.pipeline, robosr.perception.segment, robosr.sim.env, robosr.sim.evaluate; "
+            "print(sorted(m for m in ('torch', 'transformers') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

@@ -3,7 +3,8 @@
 A segmenter turns a frame into instance masks with category, colour and score — never names
 (robosr names objects and keeps their identities, :mod:`robosr.perception.track`).  ``masks`` (the
 default) passes through masks that come with the frame (a simulator's, or any external segmenter's
-``masks.png`` + ``masks.json``).
+``masks.png`` + ``masks.json``); ``clipseg`` (:mod:`robosr.perception.segment_clipseg`, optional, needs
+torch and transformers) segments RGB with an open-vocabulary model from a local folder.
 """
 
 from __future__ import annotations
@@ -68,3 +69,6 @@ class MasksConfig(SegmenterConfig):
 
 
 __all__ = ["SEGMENTERS", "GivenMasks", "MasksConfig", "Segmenter", "SegmenterConfig"]
+
+# optional backends register themselves; their heavy imports happen only in ``build()``
+import robosr.perception.segment_clipseg  # noqa: E402, F401
