@@ -89,6 +89,7 @@ def test_belief_keeps_what_a_closed_lid_hides_and_consistency_flags_perturbation
     expected = predicted_world.initial
     mover = sorted(n for n in hidden.ids if n.startswith("yellow_mug"))[0]
     inner.displace(f"move {env.ground(mover)} in red_box")
+    assert set(to_wire(env.observe())[1]) == set(to_wire(hidden)[1])  # seen once: not yet believed (confirm=2 outvotes one-off misperceptions)
     seen = env.observe()
     found = check_consistency(predicted_world, expected, seen)
     assert [(d.kind, d.obj) for d in found] == [(DiscrepancyKind.DISPLACED, mover)]

@@ -60,6 +60,7 @@ class Tracker:
     closed: bool = False
     tracks: dict[str, tuple[str, tuple[float, float, float]]] = field(default_factory=dict)  # name -> (family, centre)
     last_names: list[str | None] = field(default_factory=list, init=False)  # per detection of the last frame
+    moved: set[str] = field(default_factory=set)  # tracks known to have just moved (the robot moved them)
 
     def seed(self, objs: Sequence[ObjectGeometry]) -> None:
         """Start from known objects (names and places), e.g. a map of the scene."""
@@ -96,6 +97,7 @@ class Tracker:
         left_tracks = [n for n in left_tracks if n not in set(named.values())]
         for j in sorted((j for j in range(len(objs)) if j not in named), key=lambda j: objs[j].centre):
             cands = [n for n in left_tracks if self.tracks[n][0] == det_fam[j]]
+            cands = [n for n in cands if n in self.moved] or cands  # a track known to have moved first
             if cands:
                 best = min(cands, key=lambda n: math.dist(self.tracks[n][1], objs[j].centre))
                 named[j] = best

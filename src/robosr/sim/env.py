@@ -13,6 +13,15 @@ graph; perception then updates it frame by frame.  ``initial="perceived"`` start
 first frame is all the agent knows, objects hidden at the start (inside covered boxes) appear only
 when uncovered, and every spurious detection becomes an object (open world).
 
+After each turn the settled scene is seen in a burst of ``frames_per_step`` frames (independent
+noise) whose graphs are merged by majority (:func:`~robosr.world.belief.vote`) before the belief
+update, as a 10 Hz camera gives several frames while the agent thinks; a location contradicting the
+belief must then be seen in ``confirm`` turns in a row.
+
+An executed command is also applied to the belief by the world model before the burst is merged
+(prediction, then correction by what is seen): what a robot did is known even where it cannot be
+seen, and the moved object's track is the first to re-identify.
+
 Commands name perceived objects.  They are grounded the way a robot grounds them — by place: each
 name is the object at that perceived position (optimal assignment of the frame's perceived objects to
 the laid-out bodies on 3D centroids, :func:`robosr.perception.metrics.match_names`), and the inner
@@ -27,8 +36,8 @@ import re
 import zlib
 from typing import TYPE_CHECKING
 
-from robosr.bench.env import StepOutcome
-from robosr.errors import ConfigError
+from robosr.bench.env import Outcome, StepOutcome
+from robosr.errors import ConfigError, SceneGraphError
 from robosr.perception.camera import Camera, overhead_camera
 from robosr.perception.metrics import match_names
 from robosr.perception.pipeline import Perceiver
@@ -37,7 +46,7 @@ from robosr.schema.graph import SceneGraph
 from robosr.sim.layout import Layout, layout
 from robosr.sim.noise import apply_noise, noise_level
 from robosr.sim.scene import build_scene, render_scene
-from robosr.world.belief import Belief
+from robosr.world.belief import Belief, vote
 
 if TYPE_CHECKING:
     from robosr.bench.env import Environment
@@ -51,11 +60,16 @@ class PerceivedEnvironment:
     :func:`~robosr.perception.camera.overhead_camera` (a robot looks down steeply at its workspace)."""
 
     def __init__(self, inner: Environment, *, noise: str = "clean", camera: Camera | None = None,
-                 rules: str = "gsr", seed: int = 0, stride: int = 1, initial: str = "given") -> None:
+                 rules: str = "gsr", seed: int = 0, stride: int = 1, initial: str = "given",
+                 frames_per_step: int = 3, confirm: int = 2) -> None:
         noise_level(noise)  # validates the name
         if initial not in ("perceived", "given"):
             raise ConfigError(f"initial must be 'perceived' or 'given', got {initial!r}")
         self.initial = initial
+        if frames_per_step < 1:
+            raise ConfigError(f"frames_per_step must be >= 1, got {frames_per_step}")
+        self.frames_per_step = frames_per_step
+        self.confirm = confirm
         self.inner = inner
         self.profile = inner.profile
         self.noise = noise
@@ -77,7 +91,7 @@ class PerceivedEnvironment:
     def reset(self, task: Task) -> SceneGraph:
         truth = self.inner.reset(task)
         self._layout = None
-        self._belief = Belief()
+        self._belief = Belief(confirm=self.confirm)
         self._perceiver = Perceiver(rules=self.rules, stride=self.stride)
         self._to_true = {}
         self._task_key = task.id
@@ -96,7 +110,10 @@ class PerceivedEnvironment:
     def step(self, command: str) -> StepOutcome:
         grounded = self.ground(command)
         out = self.inner.step(grounded)
+        if out.status is Outcome.EXECUTED and self._graph is not None:
+            self._predict(command)
         graph = self._see(out.graph)  # a new frame every turn (new sensor noise), moved or not
+        self._perceiver.tracker.moved = set()
         return StepOutcome(out.status, command if out.command is None else self.unground(out.command), graph,
                            out.reason, self.unground(out.message))
 
@@ -104,6 +121,23 @@ class PerceivedEnvironment:
         self.inner.close()
 
     # -- internals --------------------------------------------------------------------------------
+    def _predict(self, command: str) -> None:
+        """What the executed command did, as the world model predicts it on the belief: the belief's
+        prior for the next frame, and the moved object's track is the first to re-identify."""
+        from robosr.errors import CommandParseError
+        from robosr.world.commands import parse_command
+        from robosr.world.model import apply_command
+
+        assert self._graph is not None
+        try:
+            cmd = parse_command(command)
+            pred = apply_command(self._graph, cmd, lenient=True)
+        except (CommandParseError, SceneGraphError):
+            return
+        if pred.ok:
+            self._belief.predict(pred.graph)
+            self._perceiver.tracker.moved = {cmd.obj}
+
     def ground(self, text: str) -> str:
         """The command with perceived names replaced by the objects at those places."""
         return _NAME.sub(lambda m: self._to_true.get(m.group(0), m.group(0)), text)
@@ -116,20 +150,23 @@ class PerceivedEnvironment:
         self._layout = layout(truth, self._layout)
         objects = self._layout.objects()
         frame, _ = render_scene(build_scene(objects), self.camera)
-        noisy = apply_noise(frame, self.noise, zlib.crc32(f"{self.seed}:{self._task_key}:{self.frames}".encode()))
-        self.frames += 1
-        p = self._perceiver.perceive(noisy, self.camera)
-        self.ms.append(p.ms)
-        names = match_names(list(p.objects), objects)
-        for o in p.objects:
-            if o.name in names:
-                for k in [k for k, v in self._to_true.items() if v == names[o.name] and k != o.name]:
-                    del self._to_true[k]
-                self._to_true[o.name] = names[o.name]
-                for d in o.drawers:
-                    self._to_true[f"{o.name}/{d.part}"] = f"{names[o.name]}/{d.part}"
+        graphs = []
+        for _ in range(self.frames_per_step):  # a short burst of frames of the settled scene
+            seed = zlib.crc32(f"{self.seed}:{self._task_key}:{self.frames}".encode())
+            self.frames += 1
+            p = self._perceiver.perceive(apply_noise(frame, self.noise, seed), self.camera)
+            self.ms.append(p.ms)
+            graphs.append(p.graph)
+            names = match_names(list(p.objects), objects)
+            for o in p.objects:
+                if o.name in names:
+                    for k in [k for k, v in self._to_true.items() if v == names[o.name] and k != o.name]:
+                        del self._to_true[k]
+                    self._to_true[o.name] = names[o.name]
+                    for d in o.drawers:
+                        self._to_true[f"{o.name}/{d.part}"] = f"{names[o.name]}/{d.part}"
         self._truth = truth
-        self._graph = self._belief.update(p.graph)
+        self._graph = self._belief.update(vote(graphs))
         return self._graph
 
 
