@@ -37,6 +37,7 @@ class Case:
     objects: tuple[ObjectGeometry, ...]
     rules: str  # gsr | full
     clutter: bool = False
+    stored: tuple[tuple[str, ...], tuple[str, ...]] | None = None  # a config's stored graph: the truth
 
 
 def config_cases(raw_configs: Sequence[dict[str, Any]]) -> Iterator[Case]:
@@ -44,7 +45,9 @@ def config_cases(raw_configs: Sequence[dict[str, Any]]) -> Iterator[Case]:
 
     for cfg in raw_configs:
         objs, _ = config_objects(cfg)
-        yield Case(f"config-{cfg.get('number')}", tuple(objs), "gsr")
+        sg = cfg.get("scene_graph") or {}
+        stored = (tuple(sg.get("nodes") or ()), tuple(sg.get("edges") or ()))
+        yield Case(f"config-{cfg.get('number')}", tuple(objs), "gsr", stored=stored)
 
 
 def task_cases(tasks: Sequence[Any], walk: int = 2, seed: int = 0) -> Iterator[Case]:
@@ -79,6 +82,15 @@ def seed_layout(graph: SceneGraph, objects: Sequence[ObjectGeometry]) -> Any:
     return layout_from_objects(graph, {o.name: o for o in objects})
 
 
+def _truth(case: Case, rules: Any, objs: Sequence[ObjectGeometry]) -> SceneGraph:
+    """The ground-truth graph: a config's stored ``scene_graph``, else the rules on the true poses."""
+    if case.stored is not None:
+        from robosr.schema.wire import from_wire
+
+        return from_wire(list(case.stored[0]), list(case.stored[1]))
+    return rules.graph(objs)
+
+
 def evaluate_case(case: Case, *, source: str = "render", noise: str = "clean", seed: int = 0,
                   camera: Camera | None = None, stride: int = 1) -> tuple[FrameScore, float, dict[str, Any]]:
     """``(score, perception ms, per-frame record)`` of one case."""
@@ -87,7 +99,7 @@ def evaluate_case(case: Case, *, source: str = "render", noise: str = "clean", s
     rules = RULE_SETS.get(case.rules)().build()
     truth_objs = list(case.objects)
     if source == "poses":
-        truth = rules.graph(truth_objs)
+        truth = _truth(case, rules, truth_objs)
         t0 = time.perf_counter()
         got = rules.graph(truth_objs)
         ms = (time.perf_counter() - t0) * 1e3
@@ -99,7 +111,7 @@ def evaluate_case(case: Case, *, source: str = "render", noise: str = "clean", s
     min_px = max(3, round(MIN_VISIBLE_PIXELS * cam.width * cam.height / (640 * 480)))
     if case.clutter:
         truth_objs = amodal_occlusion(truth_objs, scene.owners, rend, min_px)
-    truth = rules.graph(truth_objs)
+    truth = _truth(case, rules, truth_objs)
     counts = np.bincount(rend.ids.ravel())
     observable = [scene.owners[i] for i in scene.owners if i < len(counts) and counts[i] >= min_px]
     noisy = apply_noise(frame, noise, seed)
