@@ -108,3 +108,17 @@ def test_moderate_noise_level_is_validated() -> None:
 
     with pytest.raises(ConfigError, match="unknown noise level"):
         PerceivedEnvironment(Symbolic(), noise="extreme")
+
+
+@pytest.mark.parametrize("profile", ["gsr", "robosr"])
+def test_wraps_the_benchmark_symbolic_environment(profile: str) -> None:
+    from robosr.bench.symbolic import SymbolicEnvironment
+
+    inner = SymbolicEnvironment(profile)
+    env = PerceivedEnvironment(inner, camera=CAMERA)
+    assert env.profile == inner.profile
+    env.reset(_task(18))
+    out = env.step("move red_mug1 in blue_box")
+    assert out.status is Outcome.EXECUTED
+    assert "red_mug1(in)blue_box" in to_wire(inner.observe())[1]
+    assert "red_mug1(in)blue_box" in to_wire(out.graph)[1]
