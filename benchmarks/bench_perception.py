@@ -7,7 +7,8 @@
   (initial + reachable states), clean and moderate, observable graph (full-graph recall beside it);
 * **clutter**: per-relation F1 of ``adjacent``, ``tilted_against``, ``partially_occluded``;
 * **closed loop** (``--loop``): the ``interpreter`` agent on the sample configs (feedback and reference
-  modes; at most 14 commands), its Task Progress (official judge, final true state) with symbolic
+  modes; at most 14 commands; ``SymbolicEnvironment`` under the ``gsr`` profile), its Task Progress
+  (official judge, final true state) with symbolic
   observations vs through ``PerceivedEnvironment`` at ``moderate`` noise, starting from the given
   initial graph and from perception alone.
 
@@ -83,44 +84,24 @@ def accuracy(cases: list[Any], noise: str, stride: int = 1) -> dict[str, Any]:
     return doc
 
 
-def closed_loop(noise: str, initial: str = "given", max_steps: int = 14) -> dict[str, float]:
+def closed_loop(noise: str, initial: str = "given", max_steps: int = 14, profile: str = "gsr") -> dict[str, float]:
     from robosr.agents.base import Observation
     from robosr.agents.interpreter import InterpreterAgent
-    from robosr.bench.env import Outcome, StepOutcome
+    from robosr.bench.env import Outcome
+    from robosr.bench.symbolic import SymbolicEnvironment
     from robosr.sim.env import PerceivedEnvironment
     from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
     from robosr.tasks.scoring import score_final
     from robosr.world.commands import extract_command
-    from robosr.world.model import apply_command
-
-    class Symbolic:
-        profile = "robosr"
-
-        def reset(self, task: Any) -> Any:
-            self.graph = task.graph
-            return self.graph
-
-        def observe(self) -> Any:
-            return self.graph
-
-        def step(self, command: str) -> StepOutcome:
-            out = apply_command(self.graph, command)
-            if out.ok:
-                self.graph = out.graph
-            return StepOutcome(Outcome.EXECUTED if out.ok else Outcome.REFUSED, command, self.graph, out.reason,
-                               out.message)
-
-        def close(self) -> None:
-            pass
 
     result: dict[str, float] = {}
     tasks = load_gsr_tasks(sample_configs_path())
-    for label, make in (("symbolic", lambda: Symbolic()), ("perceived", lambda: PerceivedEnvironment(
-            Symbolic(), noise=noise, initial=initial))):
+    for label, make in (("symbolic", lambda: SymbolicEnvironment(profile)), ("perceived", lambda: PerceivedEnvironment(
+            SymbolicEnvironment(profile), noise=noise, initial=initial))):
         for mode in ("feedback", "reference"):
             progress = []
             for task in tasks:
-                env = make()
+                env: Any = make()
                 inner = env.inner if isinstance(env, PerceivedEnvironment) else env
                 graph = env.reset(task)
                 agent = InterpreterAgent()
@@ -128,17 +109,17 @@ def closed_loop(noise: str, initial: str = "given", max_steps: int = 14) -> dict
                 prev, ok, fb, history = None, None, None, []
                 for step in range(max_steps):
                     reply = agent.act(Observation(task.id, task.instruction, graph, step, mode, prev, ok, fb,
-                                                  tuple(history)))
+                                                  tuple(history), profile=profile))
                     cmd = extract_command(reply)
                     if cmd is None:
                         break
                     out = env.step(cmd)
                     graph, prev, ok = out.graph, cmd, out.status is Outcome.EXECUTED
                     fb = out.message if not ok else None
-                    if ok:
+                    if out.status.accepted:
                         history.append(cmd)
-                    elif mode == "reference":
-                        break
+                    elif mode == "reference" and out.status is Outcome.REFUSED:
+                        break  # the reference protocol ends at a refused command
                 progress.append(score_final(task, inner.observe()).official.progress)
             result[f"{label}_{mode}_tp"] = sum(progress) / len(progress)
     return result

@@ -131,7 +131,7 @@ class PerceivedEnvironment:
         assert self._graph is not None
         try:
             cmd = parse_command(command)
-            pred = apply_command(self._graph, cmd, lenient=True)
+            pred = apply_command(self._graph, cmd, lenient=True, profile=self.profile)
         except (CommandParseError, SceneGraphError):
             return
         if pred.ok:
