@@ -2,7 +2,8 @@
 
 Cases: a config's objects at their ``position``s; a generated task laid out by :func:`layout` at its
 initial state and at ``walk`` further reachable states (seeded random legal commands, kept when the
-benchmark's analyser can express them); a clutter scene.  ``source="poses"`` skips rendering and
+benchmark's analyser can express them), whose truth is the world-model state's graph; a clutter
+scene, whose truth is the ``full`` rules on the true poses plus amodal occlusion.  ``source="poses"`` skips rendering and
 applies the rules to the true poses; ``source="render"`` renders at ``noise``, perceives and scores
 against the observable graph (:mod:`robosr.perception.metrics`).
 """
@@ -51,11 +52,16 @@ def config_cases(raw_configs: Sequence[dict[str, Any]]) -> Iterator[Case]:
 
 
 def task_cases(tasks: Sequence[Any], walk: int = 2, seed: int = 0) -> Iterator[Case]:
+    from robosr.schema.wire import to_wire
     from robosr.world.model import CLOSE_V, IN, MOVE, ON, OPEN_V, Action, World
+
+    def stored(g: SceneGraph) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        nodes, edges = to_wire(g)
+        return tuple(nodes), tuple(edges)
 
     for task in tasks:
         lay = layout(task.graph)
-        yield Case(f"{task.id}/0", tuple(lay.objects()), "gsr")
+        yield Case(f"{task.id}/0", tuple(lay.objects()), "gsr", stored=stored(task.graph))
         world, rng = World(task.graph), random.Random(f"{seed}:{task.id}")
         state = world.initial
         for step in range(1, walk + 1):
@@ -67,7 +73,7 @@ def task_cases(tasks: Sequence[Any], walk: int = 2, seed: int = 0) -> Iterator[C
                 if out.ok and out.state != state and representable(g := world.to_graph(out.state)):
                     state = out.state
                     lay = layout(g, lay)
-                    yield Case(f"{task.id}/{step}", tuple(lay.objects()), "gsr")
+                    yield Case(f"{task.id}/{step}", tuple(lay.objects()), "gsr", stored=stored(g))
                     break
             else:
                 break
@@ -83,7 +89,8 @@ def seed_layout(graph: SceneGraph, objects: Sequence[ObjectGeometry]) -> Any:
 
 
 def _truth(case: Case, rules: Any, objs: Sequence[ObjectGeometry]) -> SceneGraph:
-    """The ground-truth graph: a config's stored ``scene_graph``, else the rules on the true poses."""
+    """The ground-truth graph: a config's stored ``scene_graph`` or the world-model state a layout was
+    made for (so ``poses`` checks the rules against it), else (clutter) the rules on the true poses."""
     if case.stored is not None:
         from robosr.schema.wire import from_wire
 
