@@ -57,7 +57,8 @@ class Tolerances:
     tilt_min_deg: float = 12.0  # lean from vertical beyond which an object is tilted
     tilt_max_deg: float = 65.0  # beyond this it is lying, not leaning
     contact_gap: float = 1.2  # a tilted object's top within this of the object it leans on
-    occlusion_min_fraction: float = 0.04  # share of an object's amodal projection another one hides
+    occlusion_min_fraction: float = 0.03  # share of an object's fitted (amodal) projection another one hides;
+    # below the clutter ground truth's 4 % so borderline occlusions survive noisy fits
 
 
 def _in_drawer(o: ObjectGeometry, cabinets: Sequence[ObjectGeometry], tol: Tolerances) -> str | None:

@@ -23,12 +23,12 @@ import numpy as np
 from robosr.perception.bodies import BODIES, TABLE_TOP
 from robosr.perception.camera import Camera
 from robosr.perception.objects import ObjectGeometry
-from robosr.perception.rules import Tolerances
 from robosr.sim.raycast import Render
 
 _COLOURS = ("red", "yellow", "blue", "green", "white")
-OCCLUSION_MIN_FRACTION = Tolerances().occlusion_min_fraction
-"""A occludes B when it covers at least this fraction of B's amodal silhouette (and B stays visible)."""
+OCCLUSION_MIN_FRACTION = 0.04
+"""Ground truth: A occludes B when it covers at least this fraction of B's amodal silhouette (and B
+stays visible); perception's own threshold is ``Tolerances.occlusion_min_fraction``."""
 
 
 def clutter_camera(width: int = 640, height: int = 480) -> Camera:
