@@ -117,3 +117,7 @@ class CameraError(PerceptionError):
 
 class FrameError(PerceptionError):
     """An RGB-D frame is inconsistent: mismatched image sizes, NaN depth, empty or unlabelled masks."""
+
+
+class DomainError(SchemaError):
+    """A declarative domain or domain task file is malformed (names the file, the path and what was expected)."""

@@ -1,0 +1,77 @@
+"""Reading domain files: YAML or JSON, schema-checked, compiled; shipped domains by name."""
+
+from __future__ import annotations
+
+import json
+import re
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from robosr.domains.spec import Domain, compile_domain
+from robosr.domains.validate import check_document
+from robosr.errors import DomainError
+
+PREFIX = "domain:"
+
+
+class _Loader(yaml.SafeLoader):
+    """YAML with YAML 1.2 booleans: ``on``/``off``/``yes``/``no`` stay strings (``on`` is a relation)."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                              list("tTfF"))
+
+
+def read_document(path: str | Path) -> Any:
+    """A YAML/JSON document; read errors become :class:`DomainError` naming the file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise DomainError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return json.loads(text) if p.suffix == ".json" else yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except (yaml.YAMLError, json.JSONDecodeError) as exc:
+        raise DomainError(f"{p}: not valid {'JSON' if p.suffix == '.json' else 'YAML'}: {exc}") from None
+
+
+def shipped_domains() -> tuple[str, ...]:
+    lib = resources.files("robosr.domains").joinpath("library")
+    return tuple(sorted(f.name[:-5] for f in lib.iterdir() if f.name.endswith(".yaml")))
+
+
+def shipped_path(name: str) -> Path:
+    return Path(str(resources.files("robosr.domains").joinpath("library", f"{name}.yaml")))
+
+
+def shipped_tasks(name: str) -> Path:
+    """The folder of example task files of a shipped domain."""
+    return Path(str(resources.files("robosr.domains").joinpath("library", name)))
+
+
+def domain_from_document(doc: Any, source: str) -> Domain:
+    check_document(doc, "domain", source)
+    return compile_domain(doc, source)
+
+
+def load_domain(spec: str | Path) -> Domain:
+    """A domain from a file path, a shipped name (``household``) or a profile name (``domain:household``)."""
+    s = str(spec)
+    name = s[len(PREFIX):] if s.startswith(PREFIX) else s
+    p = Path(s)
+    if not p.exists() and "/" not in name and not name.endswith((".yaml", ".yml", ".json")):
+        if name not in shipped_domains():
+            raise DomainError(f"{s}: no such domain file and no shipped domain of that name "
+                              f"(shipped: {list(shipped_domains())})")
+        p = shipped_path(name)
+    return domain_from_document(read_document(p), str(p))
+
+
+__all__ = ["PREFIX", "domain_from_document", "load_domain", "read_document", "shipped_domains", "shipped_tasks"]
