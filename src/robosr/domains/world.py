@@ -17,7 +17,6 @@ import itertools
 import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
-from typing import Any
 
 from robosr.domains import spec as S
 from robosr.domains.hooks import HOOKS
@@ -432,7 +431,9 @@ class DomainWorld:
         for sch in self.domain.actions:
             pools = [[o for o in objs if (not p.categories or self.category(o) in p.categories)
                       and all(self.affords(o, a) for a in p.affordances)] for p in sch.params]
-            static_pre = [pre.require for pre in sch.pre if not pre.when and _static(pre.require, self.domain)]
+            names = {p.name for p in sch.params}
+            static_pre = [pre.require for pre in sch.pre if not pre.when and _static(pre.require, self.domain)
+                          and S._vars((pre.require,)) <= names]
             for args in itertools.product(*pools):
                 b = {p.name: v for p, v in zip(sch.params, args)}
                 if all(self._require(c, b, self.initial)[0] for c in static_pre):
@@ -507,10 +508,6 @@ def _static(cond: S.Cond, domain: S.Domain) -> bool:
     if isinstance(cond, S.AnyOf | S.AllOf):
         return all(_static(c, domain) for c in cond.conds)
     return False
-
-
-def bindings_text(b: Mapping[str, Any]) -> str:
-    return ", ".join(f"{k}={v}" for k, v in sorted(b.items()))
 
 
 __all__ = ["DAction", "DOutcome", "DState", "DomainWorld", "normalize_command"]
