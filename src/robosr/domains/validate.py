@@ -73,6 +73,9 @@ def _check(value: Any, sch: dict[str, Any] | bool, root: dict[str, Any], path: s
             except _Invalid as exc:
                 errors.append(exc)
         if passed == 0:
+            typed = [e for b, e in zip(sch["oneOf"], errors) if _type_ok(value, _resolve(b, root).get("type", []))]
+            if len(typed) == 1:
+                raise typed[0]
             deep = max(errors, key=lambda e: len(e.path))
             if deep.path != path:
                 raise deep
@@ -136,6 +139,14 @@ def _check_array(value: list[Any], sch: dict[str, Any], root: dict[str, Any], pa
             if sch["items"] is False:
                 raise _Invalid(path, f"expected {len(prefix)} item(s), got {len(value)}")
             _check(item, sch["items"], root, f"{path}[{i}]")
+
+
+def _resolve(sch: dict[str, Any] | bool, root: dict[str, Any]) -> dict[str, Any]:
+    if isinstance(sch, bool):
+        return {}
+    while "$ref" in sch:
+        sch = root["$defs"][sch["$ref"][len("#/$defs/"):]]
+    return sch
 
 
 def _describe(sch: dict[str, Any] | bool, root: dict[str, Any]) -> str:
