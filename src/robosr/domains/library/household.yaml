@@ -48,7 +48,7 @@ anchors:
       require: {fact: [open, $p]}
       reason: source_closed
       message: "{x!r} is inside {p!r}, which is closed"
-  forget_neighbours: &forget {unrelate: {object: $x, relations: [adjacent], carried: true}}
+  forget_neighbours: &forget {unrelate: {object: $x, relations: [adjacent]}}  # contents never have neighbours here
 
 actions:
   place_on:
@@ -65,9 +65,10 @@ actions:
       - require: {not: {fact: [on, $x, $y]}}
         reason: already_there
         message: "{x!r} is already on {y!r}"
-      - require: {not: {path: [[on, in], $y, $x]}}
-        reason: target_inside_object
-        message: "{y!r} is on or in {x!r}"
+      - when: [{affordance: [$x, container]}]
+        require: {not: {category: [$y, [cube, block]]}}
+        reason: container_on_small
+        message: "{x!r} is a container; it stands on furniture, not on {y!r}"
     effects:
       - *forget
       - cases:
@@ -108,7 +109,13 @@ actions:
       - require: {not: {fact: [adjacent, $x, $y]}}
         reason: already_there
         message: "{x!r} is already next to {y!r}"
-    effects: [*forget, {place: [$x, on, $s]}, {add: [adjacent, $x, $y]}]
+    effects:
+      - *forget
+      - cases:
+          - when: [{category: [$s, [placemat]]}]
+            do: [{place_ordered: [$x, on, $s]}]
+          - do: [{place: [$x, on, $s]}]
+      - {add: [adjacent, $x, $y]}
   open:
     params: {z: {affordance: [openable], reason: not_openable, message: "{z!r} has no lid or door"}}
     syntax: ["open {z}"]
@@ -139,7 +146,7 @@ actions:
       - require: {not: {fact: [on, $b, $o]}}
         reason: object_covered
         message: "{b!r} is on {o!r}; move it first"
-    effects: [{unrelate: {object: $o, relations: [adjacent], carried: true}}, {place: [$o, in, hand]}]
+    effects: [{unrelate: {object: $o, relations: [adjacent]}}, {place: [$o, in, hand]}]
   press:
     description: "press a machine button: it runs and fills the vessel standing on it"
     params: {b: {affordance: [pressable], reason: not_pressable, message: "{b!r} is not a button"}}
