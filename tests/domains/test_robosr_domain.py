@@ -112,3 +112,26 @@ def test_profile_name_and_text() -> None:
         assert isinstance(act, DAction)
         # "move x in table" renders as "move x to table", as the built-in world writes it
         assert act == a or (a.args[1] == "table" and dw.apply(dw.initial, act) == dw.apply(dw.initial, a))
+
+
+def test_shipped_robosr_tasks_plan_like_the_builtin_planner() -> None:
+    from robosr.domains import load_tasks, shipped_tasks
+    from robosr.domains.search import bfs, plan
+    from robosr.planning.search import plan as builtin_plan
+    from robosr.world.goals import Goal, HasState, Located, Selector, conjunction
+
+    tasks = {t.id: t for t in load_tasks(shipped_tasks("robosr"), domain())}
+    low = "short_cabinet/drawer_low"
+    builtin: dict[str, Goal] = {
+        "robosr/drawer": conjunction([Located(Selector(names=("red_cube1",)), "in", (low,)), HasState(low, "closed")]),
+        "robosr/lid_box": conjunction([Located(Selector(names=("red_cube1",)), "in", ("blue_lid_box",))]),
+    }
+    assert sorted(tasks) == sorted(builtin)
+    from robosr.world.goals import ground
+
+    for tid, t in tasks.items():
+        dw = t.world(domain())
+        ours = plan(dw, t.goal(dw))
+        w = World(t.graph)
+        ref = builtin_plan(w, ground(builtin[tid], w))
+        assert ours.length == ref.length == bfs(dw, t.goal(dw)).length == t.optimal, (ours.texts, ref.texts)

@@ -27,8 +27,17 @@ def register(app: typer.Typer) -> None:
         source_share: Annotated[float, typer.Option(help="share of units given to each extra source")] = 0.1,
         mix: Annotated[str | None, typer.Option(
             help="task-type shares, e.g. 'next_action=0.5,forward=0.2,inverse=0.1,goal_interp=0.2'")] = None,
+        domain: Annotated[str | None, typer.Option(
+            "--domain", help="a declarative domain file or shipped name: build next_action/forward/inverse "
+                             "samples from its --tasks instead")] = None,
+        tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
+        fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",
     ) -> None:
-        """Build a dataset (streaming, resumable, deterministic)."""
+        """Build a dataset (streaming, resumable, deterministic); with --domain, from a domain's tasks."""
+        if domain is not None:
+            from robosr.cli.domains import data_domain
+
+            return data_domain(domain, tasks, out, seed=seed, fmt=fmt)
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
         from robosr.data.config import preset as make_preset
