@@ -60,15 +60,15 @@ def plan_cmd(
     max_expansions: Annotated[int, typer.Option(help="A* expansion budget per task")] = 200_000,
     engine: Annotated[str, typer.Option(help="astar (robosr) or fd (unified-planning + Fast Downward)")] = "astar",
     profile: Annotated[str, typer.Option("--profile", help="semantics the plan must hold under: robosr | gsr (the benchmark's code; A* only)")] = "robosr",
-    domain: Annotated[Optional[str], typer.Option("--domain", help="a declarative domain file or shipped name: plan its --task files instead")] = None,  # noqa: UP045
-    task: Annotated[Optional[Path], typer.Option("--task", help="with --domain: a task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
+    domain_file: Annotated[Optional[str], typer.Option("--domain", help="a declarative domain file or shipped name: plan its --task files instead")] = None,  # noqa: UP045
+    task_file: Annotated[Optional[Path], typer.Option("--task", help="with --domain: a task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
 ) -> None:
     """Plan GSR-bench configs optimally and score the reached state (official and strict); with --domain,
     plan a declarative domain's tasks."""
-    if domain is not None:
+    if domain_file is not None:
         from robosr.cli.domains import plan_domain
 
-        return plan_domain(domain, task, as_json=as_json, max_expansions=max_expansions, engine=engine)
+        return plan_domain(domain_file, task_file, as_json=as_json, max_expansions=max_expansions, engine=engine)
     from robosr.world.profiles import Profile, profile_of
 
     prof = profile_of(profile)
@@ -148,14 +148,14 @@ def pddl_cmd(
     configs: Annotated[Optional[Path], typer.Argument(help="saved_configs.yaml (default: the bundled sample)")] = None,  # noqa: UP045
     out: Annotated[Path, typer.Option("--out", "-o", help="folder for domain.pddl and one <task>.pddl per task")] = Path("pddl"),
     number: Annotated[Optional[int], typer.Option("--number", "-n", help="only this config number")] = None,  # noqa: UP045
-    domain: Annotated[Optional[str], typer.Option("--domain", help="a declarative domain file or shipped name: export its --task files instead")] = None,  # noqa: UP045
-    task: Annotated[Optional[Path], typer.Option("--task", help="with --domain: a task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
+    domain_file: Annotated[Optional[str], typer.Option("--domain", help="a declarative domain file or shipped name: export its --task files instead")] = None,  # noqa: UP045
+    task_file: Annotated[Optional[Path], typer.Option("--task", help="with --domain: a task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
 ) -> None:
     """Export GSR-bench tasks (or, with --domain, a declarative domain's tasks) as PDDL domain + problem files."""
-    if domain is not None:
+    if domain_file is not None:
         from robosr.cli.domains import pddl_domain
 
-        return pddl_domain(domain, task, out)
+        return pddl_domain(domain_file, task_file, out)
     from robosr.planning.pddl import export_pddl
     from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
     from robosr.world.goals import ground

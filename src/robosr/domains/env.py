@@ -36,7 +36,7 @@ class DomainEnvironment:
         self.state: DState | None = None
         self.last_reason: str | None = None
 
-    def reset(self, task: DomainTask) -> SceneGraph:  # type: ignore[override]
+    def reset(self, task: DomainTask) -> SceneGraph:
         self.world = task.world(self.domain)
         self.state = self.world.initial
         return self.world.to_graph(self.state)

@@ -259,7 +259,9 @@ def _bounds(effects: tuple[S.Effect, ...], domain: S.Domain) -> tuple[float, dic
             for k in (every if isinstance(e, S.HookEffect) else set(d)):
                 bump(dele, k, math.inf)
         elif isinstance(e, S.Cases):
-            cp, ca, cd = 0.0, {}, {}
+            cp = 0.0
+            ca: dict[str, float] = {}
+            cd: dict[str, float] = {}
             for c in e.cases:
                 p, a, d = _bounds(c.do, domain)
                 cp = max(cp, p)

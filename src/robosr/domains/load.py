@@ -37,7 +37,7 @@ def read_document(path: str | Path) -> Any:
     except OSError as exc:
         raise DomainError(f"{p}: cannot read: {exc.strerror or exc}") from None
     try:
-        return json.loads(text) if p.suffix == ".json" else yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        return json.loads(text) if p.suffix == ".json" else yaml.load(text, Loader=_Loader)
     except (yaml.YAMLError, json.JSONDecodeError) as exc:
         raise DomainError(f"{p}: not valid {'JSON' if p.suffix == '.json' else 'YAML'}: {exc}") from None
 

@@ -234,14 +234,11 @@ def export_domain_pddl(world: DomainWorld, goal: DGoal, *, name: str = "task") -
     for f in world.initial.facts | world.static:
         init.add(f"({f[0]} {' '.join(_ident(a) for a in f[1:])})")
     for n in world.names:
-        for p in w.statics:
-            kind, _, val = p.partition("_")
-            if p.startswith("cat_") and _ident(world.category(n) or "") == p[4:]:
-                init.add(f"({p} {_ident(n)})")
-            elif p.startswith("aff_") and world.affords(n, p[4:]):
-                init.add(f"({p} {_ident(n)})")
-            elif p.startswith("name_has_") and p[9:] in _ident(n):
-                init.add(f"({p} {_ident(n)})")
+        for pred in w.statics:
+            if (pred.startswith("cat_") and _ident(world.category(n) or "") == pred[4:]) \
+                    or (pred.startswith("aff_") and world.affords(n, pred[4:])) \
+                    or (pred.startswith("name_has_") and pred[9:] in _ident(n)):
+                init.add(f"({pred} {_ident(n)})")
     objects = sorted(set(names) - set(consts))
     problem = (f"(define (problem {_ident(name)})\n  (:domain {_ident(dom.name)})\n"
                f"  (:objects {' '.join(objects)})\n  (:init {' '.join(sorted(init))})\n"

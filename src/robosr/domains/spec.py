@@ -341,7 +341,7 @@ def compile_domain(doc: dict[str, Any], source: str) -> Domain:
             if r.hook is None:
                 raise DomainError(f"{source}: $.relations.{name}: a derived relation needs 'hook'")
             _need_hook(r.hook, "relation", source, f"$.relations.{name}.hook")
-    states = {name: StateDecl(name, tuple(d["graph_state"]) if "graph_state" in d else None)  # type: ignore[arg-type]
+    states = {name: StateDecl(name, (d["graph_state"][0], d["graph_state"][1]) if "graph_state" in d else None)
               for name, d in (doc.get("states") or {}).items()}
     clash = set(states) & set(relations)
     if clash:
@@ -354,7 +354,7 @@ def compile_domain(doc: dict[str, Any], source: str) -> Domain:
         params = tuple(
             Param(pn, frozenset(pd.get("category", ())), tuple(pd.get("affordance", ())),
                   pd.get("reason", "wrong_parameter_type"),
-                  pd.get("message", "{%s!r} cannot be used as %s of %s" % (pn, pn, aname)))
+                  pd.get("message", f"{{{pn}!r}} cannot be used as {pn} of {aname}"))
             for pn, pd in a["params"].items())
         names = {p.name for p in params}
         for i, syn in enumerate(a["syntax"]):

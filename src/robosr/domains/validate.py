@@ -142,11 +142,9 @@ def _check_array(value: list[Any], sch: dict[str, Any], root: dict[str, Any], pa
 
 
 def _resolve(sch: dict[str, Any] | bool, root: dict[str, Any]) -> dict[str, Any]:
-    if isinstance(sch, bool):
-        return {}
-    while "$ref" in sch:
+    while isinstance(sch, dict) and "$ref" in sch:
         sch = root["$defs"][sch["$ref"][len("#/$defs/"):]]
-    return sch
+    return sch if isinstance(sch, dict) else {}
 
 
 def _describe(sch: dict[str, Any] | bool, root: dict[str, Any]) -> str:

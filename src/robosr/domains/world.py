@@ -14,11 +14,11 @@ the next state.  It offers the surface the planner and runner use on
 from __future__ import annotations
 
 import itertools
-import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
 
 from robosr.domains import spec as S
+from robosr.domains.commands import SUFFIX, normalize_command, syntax_regex
 from robosr.domains.hooks import HOOKS
 from robosr.errors import CommandParseError, DomainError, SceneGraphError
 from robosr.schema.graph import Edge, Node, SceneGraph
@@ -27,9 +27,6 @@ from robosr.schema.vocab import HAND
 Fact = tuple[str, ...]
 Binding = dict[str, str]
 _AFF_FIELDS = ("container", "support", "openable", "movable")
-_NAME = r"[a-z0-9_/\-]+(?:\((?:open|closed)\))?"
-_PREFIX = re.compile(r"^\s*(?:[-*>]\s*)?(?:\*\*)?action(?:\*\*)?\s*:\s*(?:\*\*)?\s*", re.IGNORECASE)
-_SUFFIX = re.compile(r"\((?:open|closed)\)$")
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,26 +60,6 @@ def _fmt(template: str, binding: Mapping[str, str]) -> str:
     return template.format_map(_Fmt(binding))
 
 
-def _syntax_regex(syntax: str) -> re.Pattern[str]:
-    parts: list[str] = []
-    for tok in syntax.split():
-        m = re.fullmatch(r"\{([a-z][a-z0-9_]*)\}", tok)
-        if m:
-            parts.append(rf"(?:the\s+)?(?P<{m[1]}>{_NAME})")
-        else:
-            parts.append("(?:" + "|".join(re.escape(a.lower()) for a in tok.split("|")) + ")")
-    return re.compile("^" + r"\s+".join(parts) + "$")
-
-
-def normalize_command(text: str) -> str:
-    """The command text as parsers see it: prefix, quotes, trailing punctuation and case removed."""
-    if not isinstance(text, str):
-        raise CommandParseError(repr(text), "a command must be a string")
-    s = _PREFIX.sub("", text.strip())
-    s = s.strip().strip("`'\"").strip().rstrip(".;!").strip().strip("`'\"").strip()
-    return re.sub(r"\s+", " ", s).lower()
-
-
 class DomainWorld:
     """Static facts of one scene under one domain, compiled for fast rule checks."""
 
@@ -100,7 +77,7 @@ class DomainWorld:
         self.schemas = {a.name: a for a in domain.actions}
         self._loc = domain.location_relations
         self._symmetric = frozenset(r.name for r in domain.relations.values() if r.symmetric)
-        self._syntax = tuple((a, _syntax_regex(s)) for a in domain.actions for s in a.syntax)
+        self._syntax = tuple((a, syntax_regex(s)) for a in domain.actions for s in a.syntax)
         static: set[Fact] = set()
         for e in graph.edges:
             decl = domain.relations.get(e.relation)
@@ -236,9 +213,9 @@ class DomainWorld:
             count = sum(1 for _ in itertools.islice(self._conj((cond.match, *cond.where), b, st), limit))
             if count < limit:
                 yield b
-        elif isinstance(cond, S.HookCond):
-            if HOOKS.get("condition", cond.name)(self, st, tuple(self._bound(t, b) for t in cond.args)):
-                yield b
+        elif isinstance(cond, S.HookCond) and \
+                HOOKS.get("condition", cond.name)(self, st, tuple(self._bound(t, b) for t in cond.args)):
+            yield b
 
     def first(self, cond: S.Cond, b: Binding, st: DState) -> Binding | None:
         return next(self.solutions(cond, b, st), None)
@@ -362,11 +339,11 @@ class DomainWorld:
                     self._effects(eff.do, w, st, facts, notes)
             elif isinstance(eff, S.Cases):
                 for case in eff.cases:
-                    w = next(self._conj(case.when, b, st), None)
-                    if w is not None:
+                    hit: Binding | None = next(self._conj(case.when, b, st), None)
+                    if hit is not None:
                         if case.note:
                             notes.append(case.note)
-                        self._effects(case.do, w, st, facts, notes)
+                        self._effects(case.do, hit, st, facts, notes)
                         break
             elif isinstance(eff, S.HookEffect):
                 HOOKS.get("effect", eff.name)(self, facts, tuple(self._bound(t, b) for t in eff.args))
@@ -399,7 +376,7 @@ class DomainWorld:
         for sch, rx in self._syntax:
             m = rx.match(s)
             if m:
-                return sch, tuple(_SUFFIX.sub("", m[p.name]) for p in sch.params)
+                return sch, tuple(SUFFIX.sub("", m[p.name]) for p in sch.params)
         forms = "; ".join(f"'{syn}'" for a in self.domain.actions for syn in a.syntax)
         raise CommandParseError(text, f"expected one of the {self.domain.name} domain's commands: {forms}")
 
