@@ -97,7 +97,7 @@ def data_domain(domain_spec: str, tasks: Path | None, out: Path, *, seed: int = 
 def bench_domain(
     domain: Annotated[str, typer.Option("--domain", help="domain file, or a shipped name (household, robosr)")],
     tasks: Annotated[Optional[Path], typer.Option("--tasks", help="task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
-    agent: Annotated[str, typer.Option(help="planner (A*, replans on surprises) or random")] = "planner",
+    agent: Annotated[str, typer.Option(help="planner (A* to the evaluator goal), goal-planner (goal read from the instruction) or random")] = "planner",
     out: Annotated[Optional[Path], typer.Option("--out", "-o", help="folder for episodes.jsonl and summary.json")] = None,  # noqa: UP045
     seed: Annotated[int, typer.Option(help="agent seed")] = 0,
     max_steps: Annotated[int, typer.Option(help="turn budget per episode")] = 30,
@@ -112,7 +112,8 @@ def bench_domain(
         executed = sum(s.status == "executed" for s in e.steps)
         typer.echo(f"{e.task}: {'success' if e.success else 'failure'}, {executed} executed / {len(e.steps)} steps"
                    + (f" (optimal {e.optimal})" if e.optimal is not None else "")
-                   + ("" if e.success else f", unmet: {'; '.join(e.unmet)}"))
+                   + ("" if e.success else f", unmet: {'; '.join(e.unmet)}")
+                   + (f" (agent gave up: {e.agent_error})" if e.agent_error else ""))
     summary = {"domain": dom.name, "profile": dom.profile, "agent": agent, **summarize(episodes)}
     typer.echo(json.dumps(summary))
     if out is not None:

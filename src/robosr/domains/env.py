@@ -4,9 +4,9 @@ The environment owns the true :class:`DState`, parses and applies commands under
 the domain's rules and answers with the shared outcome taxonomy
 (:class:`robosr.bench.env.Outcome`).  Domain reason codes are open strings, so a
 refusal's ``message`` starts with its code (``target_closed: 'lid_box' is closed``)
-and :class:`DomainStep` keeps the code itself.  Agents: ``planner`` (A* from what it
-observes, replanning after any surprise) and ``random`` (a uniformly drawn grounded
-action: the floor).
+and :class:`DomainStep` keeps the code itself.  Agents: ``planner`` (A* to the evaluator's goal
+from what it observes, replanning after any surprise), ``goal-planner`` (the same, with the goal
+read from the instruction alone) and ``random`` (a uniformly drawn grounded action: the floor).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from robosr.domains.search import plan
 from robosr.domains.spec import Domain
 from robosr.domains.tasks import DomainTask
 from robosr.domains.world import DAction, DomainWorld, DState
-from robosr.errors import CommandParseError, ConfigError
+from robosr.errors import CommandParseError, ConfigError, InstructionError
 from robosr.schema.graph import SceneGraph
 
 
@@ -72,15 +72,38 @@ class DomainEnvironment:
 
 
 # -- agents ------------------------------------------------------------------------------------------------
-Agent = Callable[[DomainWorld, DGoal, SceneGraph, list[str]], str | None]  # None: done
+@dataclass(frozen=True, slots=True)
+class Turn:
+    """What an agent sees each turn; ``goal`` is the evaluator's (only the oracle ``planner`` reads it)."""
+
+    world: DomainWorld
+    instruction: str
+    goal: DGoal
+    observed: SceneGraph
+    history: tuple[str, ...]
 
 
-def planner_agent() -> Agent:
-    """Plans optimally from the observed scene; replans whenever the observation is not the predicted one."""
+Agent = Callable[[Turn], str | None]  # None: done
+
+
+def planner_agent(*, from_instruction: bool = False) -> Agent:
+    """Plans optimally from the observed scene; replans whenever the observation is not the predicted one.
+    With ``from_instruction`` (the ``goal-planner``) the goal is read from the instruction
+    (:func:`robosr.domains.interpret.interpret`) instead of taken from the evaluator."""
     expected: dict[str, object] = {}
 
-    def act(world: DomainWorld, goal: DGoal, observed: SceneGraph, history: list[str]) -> str | None:
-        s = world.state_of(observed)
+    def act(turn: Turn) -> str | None:
+        world = turn.world
+        s = world.state_of(turn.observed)
+        if from_instruction:
+            if "goal" not in expected:
+                from robosr.domains.interpret import interpret
+
+                expected["goal"] = interpret(turn.instruction, world, s)
+            goal = expected["goal"]
+            assert isinstance(goal, DGoal)
+        else:
+            goal = turn.goal
         if goal.satisfied(world, s):
             return None
         queue = expected.get("queue")
@@ -99,15 +122,20 @@ def planner_agent() -> Agent:
 def random_agent(seed: int = 0) -> Agent:
     rng = random.Random(seed)
 
-    def act(world: DomainWorld, goal: DGoal, observed: SceneGraph, history: list[str]) -> str | None:
-        if goal.satisfied(world, world.state_of(observed)):
+    def act(turn: Turn) -> str | None:
+        world = turn.world
+        if turn.goal.satisfied(world, world.state_of(turn.observed)):
             return None
         return world.text(rng.choice(world.ground_actions()))
 
     return act
 
 
-AGENTS: dict[str, Callable[[int], Agent]] = {"planner": lambda seed: planner_agent(), "random": random_agent}
+AGENTS: dict[str, Callable[[int], Agent]] = {
+    "planner": lambda seed: planner_agent(),
+    "goal-planner": lambda seed: planner_agent(from_instruction=True),
+    "random": random_agent,
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,6 +157,7 @@ class DomainEpisode:
     optimal: int | None
     seconds: float
     unmet: tuple[str, ...] = field(default_factory=tuple)
+    agent_error: str | None = None  # the agent gave up (e.g. an instruction it cannot read)
 
     def to_json(self) -> dict[str, object]:
         return {"format": "robosr.domain_episode", "version": 1, "task": self.task, "agent": self.agent,
@@ -136,7 +165,7 @@ class DomainEpisode:
                 "steps": [{"command": s.command, "status": s.status, "reason": s.reason, "message": s.message}
                           for s in self.steps],
                 "executed": sum(s.status == Outcome.EXECUTED for s in self.steps), "optimal": self.optimal,
-                "unmet": list(self.unmet), "seconds": round(self.seconds, 6)}
+                "unmet": list(self.unmet), "agent_error": self.agent_error, "seconds": round(self.seconds, 6)}
 
 
 def run_episode(env: DomainEnvironment, task: DomainTask, agent: Agent, agent_name: str,
@@ -148,8 +177,13 @@ def run_episode(env: DomainEnvironment, task: DomainTask, agent: Agent, agent_na
     goal = task.goal(world)
     history: list[str] = []
     steps: list[DomainStep] = []
+    agent_error = None
     for _ in range(max_steps):
-        command = agent(world, goal, observed, history)
+        try:
+            command = agent(Turn(world, task.instruction, goal, observed, tuple(history)))
+        except InstructionError as exc:
+            agent_error = str(exc)
+            break
         if command is None:
             break
         out = env.step(command)
@@ -163,7 +197,7 @@ def run_episode(env: DomainEnvironment, task: DomainTask, agent: Agent, agent_na
     env.close()
     return DomainEpisode(task.id, agent_name, env.profile, all(c.met for c in ev),
                          sum(c.met for c in ev) / len(ev) if ev else 1.0, tuple(steps), task.optimal,
-                         time.perf_counter() - t0, tuple(c.description for c in ev if not c.met))
+                         time.perf_counter() - t0, tuple(c.description for c in ev if not c.met), agent_error)
 
 
 def run_suite(domain: Domain, tasks: list[DomainTask], agent: str, *, seed: int = 0,
@@ -186,5 +220,5 @@ def summarize(episodes: list[DomainEpisode]) -> dict[str, object]:
             "refused": sum(s.status == Outcome.REFUSED for e in episodes for s in e.steps)}
 
 
-__all__ = ["AGENTS", "DomainEnvironment", "DomainEpisode", "DomainStep", "planner_agent", "random_agent",
+__all__ = ["AGENTS", "DomainEnvironment", "DomainEpisode", "DomainStep", "Turn", "planner_agent", "random_agent",
            "run_episode", "run_suite", "summarize"]
