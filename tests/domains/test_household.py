@@ -90,3 +90,32 @@ def test_stacking_and_adjacency_effects() -> None:
     assert sum(e.relation == "adjacent" for e in g.edges) == 1
     s2 = w.apply(s, DAction("place_on", ("blue_block", "table"))).state
     assert not any(f[0] == "adjacent" for f in s2.facts)  # moving away forgets neighbours
+
+
+def test_random_walks_round_trip_through_graphs() -> None:
+    """Every reachable state survives to_graph -> state_of; refusals never change the state."""
+    import random
+
+    rng = random.Random(7)
+    for task in tasks().values():
+        w = task.world(household())
+        acts = w.ground_actions()
+        s = w.initial
+        for _ in range(40):
+            a = rng.choice(acts)
+            out = w.apply(s, a)
+            if not out.ok:
+                assert out.state == s and out.reason and out.message
+                continue
+            s = out.state
+            assert w.state_of(w.to_graph(s)) == s, (task.id, w.text(a))
+
+
+def test_parquet_samples(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    pq = pytest.importorskip("pyarrow.parquet")
+    from robosr.domains.data import build_domain_data
+
+    manifest = build_domain_data(household(), [tasks()["household/coffee"]], tmp_path, fmt="parquet")
+    table = pq.read_table(tmp_path / "samples.parquet")
+    assert table.num_rows == manifest["rows"] and set(table.column("type").to_pylist()) == {
+        "next_action", "forward", "inverse"}
