@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import string
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from robosr.errors import DomainError
@@ -26,6 +26,10 @@ LOCATION, SPATIAL, STATIC, DERIVED = "location", "spatial", "static", "derived"
 class Fact:
     rel: str
     terms: tuple[str, ...]
+    keys: tuple[str | None, ...] = field(init=False, compare=False, repr=False)  # variable names, None: constant
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "keys", tuple(t[1:] if t.startswith("$") else None for t in self.terms))
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from robosr.domains import spec as S
 from robosr.domains.commands import SUFFIX, normalize_command, syntax_regex
@@ -32,6 +32,17 @@ _AFF_FIELDS = ("container", "support", "openable", "movable")
 @dataclass(frozen=True, slots=True)
 class DState:
     facts: frozenset[Fact]
+    _by_rel: dict[str, list[Fact]] | None = field(default=None, compare=False, hash=False, repr=False)
+
+    def by_rel(self) -> dict[str, list[Fact]]:
+        """The facts grouped by relation (built on first use; states are immutable)."""
+        idx = self._by_rel
+        if idx is None:
+            idx = {}
+            for f in self.facts:
+                idx.setdefault(f[0], []).append(f)
+            object.__setattr__(self, "_by_rel", idx)
+        return idx
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,6 +99,9 @@ class DomainWorld:
                 assert r.hook is not None
                 static.update((r.name, a, b) for a, b in HOOKS.get("relation", r.hook)(graph))
         self.static = frozenset(static)
+        self._static_by_rel: dict[str, list[Fact]] = {}
+        for f in sorted(self.static):
+            self._static_by_rel.setdefault(f[0], []).append(f)
         self.initial = DState(self._facts_of(graph))
 
     # -- reading graphs ---------------------------------------------------------------
@@ -229,29 +243,32 @@ class DomainWorld:
             yield from self._conj(rest, b1, st)
 
     def _fact_solutions(self, cond: S.Fact, b: Binding, st: DState) -> Iterator[Binding]:
-        vals = [self._val(t, b) for t in cond.terms]
-        if all(v is not None for v in vals):
-            if self.holds(st, (cond.rel, *vals)):  # type: ignore[arg-type]
+        vals = [b.get(k) if k is not None else t for k, t in zip(cond.keys, cond.terms)]
+        if None not in vals:
+            f = (cond.rel, *vals)
+            if f in st.facts or f in self.static:
                 yield b
             return
         hits: list[tuple[tuple[int, ...], Binding]] = []
         index, n = self.index, self.n
-        for f in itertools.chain(st.facts, self.static):
-            if f[0] != cond.rel or len(f) != len(vals) + 1:
+        arity = len(vals)
+        for f in itertools.chain(st.by_rel().get(cond.rel, ()), self._static_by_rel.get(cond.rel, ())):
+            if len(f) != arity + 1:
                 continue
             nb = dict(b)
             ok = True
-            for t, v, got in zip(cond.terms, vals, f[1:]):
+            for k, v, got in zip(cond.keys, vals, f[1:]):
                 if v is not None:
                     if v != got:
                         ok = False
                         break
-                elif nb.setdefault(t[1:], got) != got:
+                elif nb.setdefault(k, got) != got:  # type: ignore[arg-type]
                     ok = False
                     break
             if ok:
                 hits.append((tuple(index.get(got, n + 1) for v, got in zip(vals, f[1:]) if v is None), nb))
-        hits.sort(key=lambda h: h[0])
+        if len(hits) > 1:
+            hits.sort(key=lambda h: h[0])
         for _, nb in hits:
             yield nb
 
