@@ -102,8 +102,9 @@ def test_user_domain_end_to_end(files: tuple[Path, Path], tmp_path: Path, capsys
     rows = [json.loads(line) for line in (data / "samples.jsonl").read_text().splitlines()]
     manifest = json.loads((data / "manifest.json").read_text())
     assert manifest["rows"] == len(rows) and manifest["counts"]["next_action"] == 4  # 3 actions + END
-    assert {r["type"] for r in rows} == {"next_action", "forward", "inverse"}
-    first = rows[0]
+    assert {r["type"] for r in rows} == {"next_action", "forward", "inverse", "goal_interp"}
+    assert [r["answer"] for r in rows if r["type"] == "goal_interp"] == ["in(apple, fruit_bin) & in(bolt, metal_bin)"]
+    first = next(r for r in rows if r["type"] == "next_action")
     assert first["answer"] == "Action: switch on lamp" and "drop {x} in|into {y}" in first["messages"][0]["content"]
     assert any(r["answer"].startswith("refused (dark)") for r in rows if r["type"] == "forward")
 

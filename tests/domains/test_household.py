@@ -118,4 +118,15 @@ def test_parquet_samples(tmp_path) -> None:  # type: ignore[no-untyped-def]
     manifest = build_domain_data(household(), [tasks()["household/coffee"]], tmp_path, fmt="parquet")
     table = pq.read_table(tmp_path / "samples.parquet")
     assert table.num_rows == manifest["rows"] and set(table.column("type").to_pylist()) == {
-        "next_action", "forward", "inverse"}
+        "next_action", "forward", "inverse", "goal_interp"}
+
+
+@pytest.mark.parametrize("task_id", DEMOS)
+def test_goal_text_round_trips(task_id: str) -> None:
+    from robosr.domains import ground_goal
+    from robosr.domains.goals import goal_text
+
+    task = tasks()[task_id]
+    w = task.world(household())
+    goal = task.goal(w)
+    assert ground_goal(goal_text(goal), w) == goal

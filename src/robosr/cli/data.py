@@ -28,7 +28,7 @@ def register(app: typer.Typer) -> None:
         mix: Annotated[str | None, typer.Option(
             help="task-type shares, e.g. 'next_action=0.5,forward=0.2,inverse=0.1,goal_interp=0.2'")] = None,
         domain: Annotated[str | None, typer.Option(
-            "--domain", help="a declarative domain file or shipped name: build next_action/forward/inverse "
+            "--domain", help="a declarative domain file or shipped name: build next_action/forward/inverse/goal_interp "
                              "samples from its --tasks instead")] = None,
         tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
         fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",

@@ -84,7 +84,7 @@ def pddl_domain(domain_spec: str, task: Path | None, out: Path) -> None:
 
 def data_domain(domain_spec: str, tasks: Path | None, out: Path, *, seed: int = 0, fmt: str = "jsonl",
                 types: str | None = None) -> None:
-    """``robosr data build --domain FILE --tasks DIR --out DIR``: next_action/forward/inverse samples."""
+    """``robosr data build --domain FILE --tasks DIR --out DIR``: next_action/forward/inverse/goal_interp samples."""
     from robosr.domains.data import TYPES, build_domain_data
 
     domain, loaded = _tasks(domain_spec, tasks)

@@ -1,9 +1,10 @@
-"""Training samples from any domain: ``next_action``, ``forward`` and ``inverse``, along optimal plans.
+"""Training samples from any domain: ``next_action``, ``forward``, ``inverse`` and ``goal_interp``.
 
 For every task, the optimal plan is walked; at each state the builder emits the
 next optimal action (planning), the effect of that action and of one refused
 action (forward prediction, answered as a sorted fact diff or the refusal's reason
-and message), and the action between consecutive states (inverse).  Scenes are
+and message), and the action between consecutive states (inverse); once per task, the goal of the
+instruction in the text form :func:`robosr.domains.goals.parse_goal_text` reads (goal_interp).  Scenes are
 rendered with :func:`robosr.schema.text.render_compact` plus the domain's flag
 states; the system prompt lists the domain's own command forms.  Records are
 versioned JSON lines (or Parquet through pyarrow).
@@ -27,7 +28,7 @@ from robosr.prompts import END, robosr_action_answer
 from robosr.schema.text import render_compact
 
 SAMPLE_FORMAT = "robosr.domain_sample"
-TYPES = ("next_action", "forward", "inverse")
+TYPES = ("next_action", "forward", "inverse", "goal_interp")
 
 
 def system_prompt(domain: Domain) -> str:
@@ -69,6 +70,13 @@ def task_samples(domain: Domain, task: DomainTask, *, seed: int = 0,
     actions = world.ground_actions()
     s = world.initial
     history: list[str] = []
+    if "goal_interp" in types:
+        from robosr.domains.goals import goal_text
+
+        yield _sample("goal_interp", domain, task, 0,
+                      f"Scene:\n{scene_text(world, s)}\nTask: {task.instruction}\nWhat is the goal? Answer with "
+                      "facts like rel(a, b), !rel(a, b) and seq(rel, target: a|b < c), joined by ' & '.",
+                      goal_text(goal))
     for k, a in enumerate((*result.actions, None)):
         scene = scene_text(world, s)
         if "next_action" in types:

@@ -197,6 +197,19 @@ def parse_goal_text(text: str, where: str = "goal") -> dict[str, Any]:
     return {"all": parts}
 
 
+def goal_text(goal: DGoal) -> str:
+    """The text form of a ground goal (``ground_goal(goal_text(g), world) == g``); alternatives have none."""
+    out: list[str] = []
+    for p in goal.parts:
+        if isinstance(p, Lit):
+            out.append(("!" if p.negated else "") + f"{p.fact[0]}({', '.join(p.fact[1:])})")
+        elif isinstance(p, Seq):
+            out.append(f"seq({p.rel}, {p.target}: " + " < ".join("|".join(g) for g in p.groups) + ")")
+        else:
+            raise GoalError("a goal with alternatives has no text form; write it as JSON ({'any': [...]})")
+    return " & ".join(out)
+
+
 def _text_selector(s: str) -> Any:
     return {"category": s[1:]} if s.startswith("*") else [n.strip() for n in s.split("|")]
 
@@ -315,4 +328,4 @@ def heuristic(goal: DGoal, world: DomainWorld, state: DState, bounds: EffectBoun
 
 
 __all__ = ["INF", "Alt", "ConditionResult", "DGoal", "EffectBounds", "Lit", "Seq", "effect_bounds", "ground_goal",
-           "heuristic", "parse_goal_text"]
+           "goal_text", "heuristic", "parse_goal_text"]
