@@ -135,3 +135,16 @@ def test_shipped_robosr_tasks_plan_like_the_builtin_planner() -> None:
         w = World(t.graph)
         ref = builtin_plan(w, ground(builtin[tid], w))
         assert ours.length == ref.length == bfs(dw, t.goal(dw)).length == t.optimal, (ours.texts, ref.texts)
+
+
+def test_profiles_name_their_world() -> None:
+    from robosr.domains import world_for_profile
+    from robosr.errors import ConfigError
+
+    g = CORPUS[sorted(CORPUS)[0]].graph()
+    assert isinstance(world_for_profile("robosr", g), World)
+    assert isinstance(world_for_profile("gsr", g), World)
+    dw = world_for_profile("domain:robosr", g)
+    assert isinstance(dw, DomainWorld) and dw.profile == "domain:robosr"
+    with pytest.raises(ConfigError):
+        world_for_profile("household", g)

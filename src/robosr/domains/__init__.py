@@ -10,10 +10,11 @@ robosr rules, written as a domain) and ``household`` (the paper's demonstrations
 from __future__ import annotations
 
 from robosr.domains.goals import DGoal, ground_goal, parse_goal_text
-from robosr.domains.load import load_domain, shipped_domains, shipped_tasks
+from robosr.domains.load import load_domain, shipped_domains, shipped_tasks, world_for_profile
 from robosr.domains.spec import Domain
 from robosr.domains.tasks import DomainTask, load_task, load_tasks
 from robosr.domains.world import DAction, DomainWorld, DOutcome, DState
 
 __all__ = ["DAction", "DGoal", "DOutcome", "DState", "Domain", "DomainTask", "DomainWorld", "ground_goal",
-           "load_domain", "load_task", "load_tasks", "parse_goal_text", "shipped_domains", "shipped_tasks"]
+           "load_domain", "load_task", "load_tasks", "parse_goal_text", "shipped_domains", "shipped_tasks",
+           "world_for_profile"]

@@ -6,13 +6,18 @@ import json
 import re
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from robosr.domains.spec import Domain, compile_domain
 from robosr.domains.validate import check_document
 from robosr.errors import DomainError
+from robosr.schema.graph import SceneGraph
+
+if TYPE_CHECKING:
+    from robosr.domains.world import DomainWorld
+    from robosr.world.model import World
 
 PREFIX = "domain:"
 
@@ -74,4 +79,15 @@ def load_domain(spec: str | Path) -> Domain:
     return domain_from_document(read_document(p), str(p))
 
 
-__all__ = ["PREFIX", "domain_from_document", "load_domain", "read_document", "shipped_domains", "shipped_tasks"]
+def world_for_profile(profile: str, graph: SceneGraph) -> World | DomainWorld:
+    """The world model a semantics profile names: ``gsr``/``robosr`` (built in) or ``domain:<file or name>``."""
+    if profile.startswith(PREFIX):
+        from robosr.domains.world import DomainWorld
+
+        return DomainWorld(load_domain(profile), graph)
+    from robosr.world.model import World
+
+    return World(graph, profile)
+
+
+__all__ = ["PREFIX", "world_for_profile", "domain_from_document", "load_domain", "read_document", "shipped_domains", "shipped_tasks"]
