@@ -51,6 +51,7 @@ from robosr.redact import redact, redact_json
 from robosr.world.profiles import Profile
 
 if TYPE_CHECKING:
+    from robosr.bench.corrupt import Corruptor
     from robosr.tasks.task import Task
 
 RUN_FORMAT = "robosr.bench.run"
@@ -71,15 +72,18 @@ def secret_values(options: Mapping[str, Any]) -> tuple[str, ...]:
 
 def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, max_steps: int,
                perturb_probability: float, instructions: Mapping[int, str] | None,
-               profile: Profile = Profile.GSR) -> dict[str, Any]:
+               profile: Profile = Profile.GSR, observe: Corruptor | None = None) -> dict[str, Any]:
     digest = None
     if instructions:
         blob = json.dumps({str(k): v for k, v in sorted(instructions.items())}, ensure_ascii=False)
         digest = hashlib.sha256(blob.encode()).hexdigest()[:16]
-    return {"format": RUN_FORMAT, "version": RUN_VERSION, "agent": agent, "options": dict(options),
-            "privileged": bool(AGENTS.get(agent).privileged), "mode": mode.value, "seed": seed,
-            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest,
-            "profile": profile.value}
+    doc = {"format": RUN_FORMAT, "version": RUN_VERSION, "agent": agent, "options": dict(options),
+           "privileged": bool(AGENTS.get(agent).privileged), "mode": mode.value, "seed": seed,
+           "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest,
+           "profile": profile.value}
+    if observe is not None:  # only corrupted runs carry the keys: earlier run folders still resume
+        doc.update(observe="corrupted", noise_rate=observe.rate)
+    return doc
 
 
 def _check_run_file(out: Path, config: dict[str, Any]) -> None:
@@ -124,14 +128,15 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init_worker(agent: str, options: dict[str, Any], mode: str, seed: int, max_steps: int, p: float,
-                 profile: str) -> None:
+                 profile: str, observe: Corruptor | None = None) -> None:
     # An initializer that raises makes the pool respawn workers forever: keep the error for _work instead.
     try:
         built = agent_config(agent, options).build()
     except Exception as exc:
         _WORKER.update(error=f"agent {agent!r} could not be built in a worker: {type(exc).__name__}: {exc}")
         return
-    _WORKER.update(agent=built, mode=mode, seed=seed, max_steps=max_steps, p=p, profile=profile, error=None)
+    _WORKER.update(agent=built, mode=mode, seed=seed, max_steps=max_steps, p=p, profile=profile, observe=observe,
+                   error=None)
 
 
 def _work(item: tuple[Task, str | None, EpisodeRecord | None]) -> dict[str, Any]:
@@ -142,7 +147,7 @@ def _work(item: tuple[Task, str | None, EpisodeRecord | None]) -> dict[str, Any]
 
     def run(agent: Agent) -> EpisodeRecord:
         return run_episode(task, agent, mode=w["mode"], seed=w["seed"], max_steps=w["max_steps"], instruction=shown,
-                           perturb_probability=w["p"], profile=w["profile"])
+                           perturb_probability=w["p"], profile=w["profile"], observe=w["observe"])
 
     return episode_to_json(resume_episode(run, w["agent"], prior))
 
@@ -163,6 +168,7 @@ def execute(
     plots: bool = False,
     profile: Profile | str | None = None,
     patience: int = INFRA_PATIENCE,
+    observe: Corruptor | None = None,
 ) -> dict[str, Any]:
     from robosr.bench.report import build_summary, write_reports
 
@@ -183,7 +189,8 @@ def execute(
     known = secret_values(agent_options)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions, prof)
+    config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions, prof,
+                        observe)
     _check_run_file(out, redact_json(config, known))
     episodes_path = out / EPISODES
     wanted = set(ids)
@@ -222,7 +229,7 @@ def execute(
 
                 def run(a: Agent, task: Task = task, shown: str | None = shown) -> EpisodeRecord:
                     return run_episode(task, a, mode=mode, seed=seed, max_steps=budget, instruction=shown,
-                                       perturb_probability=perturb_probability, profile=prof)
+                                       perturb_probability=perturb_probability, profile=prof, observe=observe)
 
                 rec = resume_episode(run, agent, prior)
                 if not finish(rec, episode_to_json(rec)):
@@ -232,7 +239,7 @@ def execute(
             chunk = max(1, len(todo) // (workers * 4))
             with ctx.Pool(min(workers, len(todo)), initializer=_init_worker,
                           initargs=(agent_name, agent_options, mode.value, seed, budget, perturb_probability,
-                                    prof.value)) as pool:
+                                    prof.value, observe)) as pool:
                 for doc in pool.imap(_work, todo, chunksize=chunk):
                     if not finish(episode_from_json(doc, "worker"), doc):
                         break  # leaving the block terminates the workers

@@ -84,6 +84,16 @@ class Usage:
 
 
 @dataclass(frozen=True, slots=True)
+class Corruption:
+    """A corrupted observation (``--observe corrupted``): what was damaged, and the true graph
+    (the step's ``nodes``/``edges`` are what the agent saw)."""
+
+    ops: tuple[str, ...]
+    true_nodes: tuple[str, ...]
+    true_edges: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
 class StepRecord:
     """One agent turn: what it saw (GSR wire form), what it said, what happened."""
 
@@ -97,6 +107,7 @@ class StepRecord:
     message: str = ""
     perturbation: Perturbation | None = None  # applied just before this observation
     usage: Usage | None = None  # tokens of this turn, when the agent's endpoint reported them
+    corruption: Corruption | None = None  # the observation was corrupted (bench.corrupt)
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,6 +172,9 @@ def step_to_json(s: StepRecord) -> dict[str, Any]:
            "message": s.message, "perturbation": _perturbation_to_json(s.perturbation)}
     if s.usage is not None:
         doc["usage"] = {"prompt_tokens": s.usage.prompt_tokens, "completion_tokens": s.usage.completion_tokens}
+    if s.corruption is not None:
+        c = s.corruption
+        doc["corruption"] = {"ops": list(c.ops), "true_nodes": list(c.true_nodes), "true_edges": list(c.true_edges)}
     return doc
 
 
@@ -215,13 +229,18 @@ _STEP_KEYS = {"index", "nodes", "edges", "reply", "command", "status", "reason",
 
 
 def step_from_json(doc: Any, path: str) -> StepRecord:
-    d = _check_keys(doc, path, _STEP_KEYS, {"usage"})
+    d = _check_keys(doc, path, _STEP_KEYS, {"usage", "corruption"})
     pert = d["perturbation"]
     usage = None
     if d.get("usage") is not None:
         u = _check_keys(d["usage"], f"{path}.usage", {"prompt_tokens", "completion_tokens"})
         usage = Usage(_typed(u, "prompt_tokens", int, f"{path}.usage"),
                       _typed(u, "completion_tokens", int, f"{path}.usage"))
+    corruption = None
+    if d.get("corruption") is not None:
+        c = _check_keys(d["corruption"], f"{path}.corruption", {"ops", "true_nodes", "true_edges"})
+        corruption = Corruption(_strings(c, "ops", f"{path}.corruption"), _strings(c, "true_nodes", f"{path}.corruption"),
+                                _strings(c, "true_edges", f"{path}.corruption"))
     perturbation = None
     if pert is not None:
         p = _check_keys(pert, f"{path}.perturbation", {"kind", "command"})
@@ -233,7 +252,7 @@ def step_from_json(doc: Any, path: str) -> StepRecord:
         reply=_typed(d, "reply", str, path), command=_typed(d, "command", str, path, nullable=True),
         status=_enum(StepStatus, _V1_STATUS.get(d["status"], d["status"]), f"{path}.status"),
         reason=None if reason is None else _enum(Reason, reason, f"{path}.reason"),
-        message=_typed(d, "message", str, path), perturbation=perturbation, usage=usage,
+        message=_typed(d, "message", str, path), perturbation=perturbation, usage=usage, corruption=corruption,
     )
 
 

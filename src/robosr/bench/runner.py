@@ -51,11 +51,21 @@ from typing import TYPE_CHECKING, Any
 from robosr.agents.base import Agent, Observation
 from robosr.bench.env import Outcome as EnvOutcome
 from robosr.bench.perturb import DEFAULT_PROBABILITY, perturb
-from robosr.bench.records import EndReason, EpisodeRecord, Mode, Perturbation, StepRecord, StepStatus, Usage
+from robosr.bench.records import (
+    Corruption,
+    EndReason,
+    EpisodeRecord,
+    Mode,
+    Perturbation,
+    StepRecord,
+    StepStatus,
+    Usage,
+)
 from robosr.bench.symbolic import SymbolicEnvironment
 from robosr.bench.symbolic import clear_cache as _clear_compiled
 from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
 from robosr.schema.graph import SceneGraph
+from robosr.schema.wire import to_wire
 from robosr.tasks.gsr.judge import JudgeKind, official_score
 from robosr.tasks.scoring import score_state
 from robosr.world import gsr
@@ -65,6 +75,7 @@ from robosr.world.model import Action, Outcome, State
 from robosr.world.profiles import Profile, profile_of
 
 if TYPE_CHECKING:
+    from robosr.bench.corrupt import Corruptor
     from robosr.tasks.task import Task
 
 def clear_cache() -> None:
@@ -132,9 +143,12 @@ def run_episode(
     instruction: str | None = None,
     perturb_probability: float = DEFAULT_PROBABILITY,
     profile: Profile | str | None = None,
+    observe: Corruptor | None = None,
 ) -> EpisodeRecord:
     """Run one episode; ``max_steps`` defaults to :data:`DEFAULT_MAX_STEPS` of the mode, ``profile`` to
-    ``gsr`` in reference mode (the only profile it allows) and ``robosr`` otherwise."""
+    ``gsr`` in reference mode (the only profile it allows) and ``robosr`` otherwise.  ``observe``
+    (:class:`~robosr.bench.corrupt.Corruptor`) corrupts what the agent is shown; the world and the
+    scores stay on the true state."""
     try:
         mode = Mode(mode)
     except ValueError:
@@ -150,14 +164,15 @@ def run_episode(
     env.reset(task)
     shown = task.instruction if instruction is None else instruction
     loop = reference_loop if mode is Mode.REFERENCE else robosr_loop
-    run = EpisodeRun(task, agent, env, mode, shown, budget, seed, perturb_probability)
+    run = EpisodeRun(task, agent, env, mode, shown, budget, seed, perturb_probability, observe)
     try:
         t = time.perf_counter()
         priv = task if agent.privileged else None
+        first = task.graph if observe is None else observe.observe(task.graph, seed=seed, task_id=task.id, turn=0)[0]
         if accepts_profile(agent):
-            agent.reset(shown, task.graph, priv, profile=prof.value)  # type: ignore[call-arg]
+            agent.reset(shown, first, priv, profile=prof.value)  # type: ignore[call-arg]
         else:
-            agent.reset(shown, task.graph, priv)
+            agent.reset(shown, first, priv)
         run.agent_seconds += time.perf_counter() - t
     except EndpointConfigError:
         raise
@@ -185,13 +200,14 @@ def resolve_profile(mode: Mode, profile: Profile | str | None) -> Profile:
 class EpisodeRun:
     """Mutable state of one episode (the loops below fill it in)."""
 
-    __slots__ = ("agent", "agent_seconds", "budget", "end", "env", "error", "mode", "p", "pending_usage", "seed",
-                 "shown", "steps", "task", "visited")
+    __slots__ = ("agent", "agent_seconds", "budget", "corruptions", "end", "env", "error", "mode", "observe", "p",
+                 "pending_usage", "seed", "shown", "steps", "task", "visited")
 
     def __init__(self, task: Task, agent: Agent, env: SymbolicEnvironment, mode: Mode, shown: str, budget: int,
-                 seed: int, p: float) -> None:
+                 seed: int, p: float, observe: Corruptor | None = None) -> None:
         self.task, self.agent, self.env, self.mode, self.shown = task, agent, env, mode, shown
-        self.budget, self.seed, self.p = budget, seed, p
+        self.budget, self.seed, self.p, self.observe = budget, seed, p, observe
+        self.corruptions: dict[int, Corruption] = {}  # turn index -> what its observation damaged
         self.steps: list[StepRecord] = []
         assert env.state is not None
         self.visited: list[State] = [env.state]
@@ -205,6 +221,18 @@ class EpisodeRun:
         if self.pending_usage is not None and self.steps:
             self.steps[-1] = dataclasses.replace(self.steps[-1], usage=self.pending_usage)
         self.pending_usage = None
+
+    def view(self, turn: int) -> tuple[SceneGraph, tuple[str, ...], tuple[str, ...]]:
+        """What the agent is shown at ``turn``: the true view, or its corruption (kept for the step record)."""
+        graph, nodes, edges = self.env.view()
+        if self.observe is None:
+            return graph, nodes, edges
+        shown, ops = self.observe.observe(graph, seed=self.seed, task_id=self.task.id, turn=turn)
+        if not ops:
+            return graph, nodes, edges
+        self.corruptions[turn] = Corruption(ops, nodes, edges)
+        n, e = to_wire(shown)
+        return shown, tuple(n), tuple(e)
 
     def ask(self, obs: Observation, index: int, nodes: tuple[str, ...], edges: tuple[str, ...],
             pert: Perturbation | None) -> str | None:
@@ -254,7 +282,7 @@ def reference_loop(run: EpisodeRun) -> None:
         if turn >= run.budget:
             run.end = EndReason.STEP_LIMIT
             return
-        graph, nodes, edges = env.view()
+        graph, nodes, edges = run.view(turn)
         obs = Observation(run.task.id, run.shown, graph, len(executed), run.mode.value, prev,
                           None if prev_status is None else prev_status == StepStatus.EXECUTED, None, (),
                           prev_status, env.profile.value)
@@ -319,7 +347,7 @@ def robosr_loop(run: EpisodeRun) -> None:
                 env.set_state(state)
                 run.visited.append(state)
                 perturbations += 1
-        graph, nodes, edges = env.view()
+        graph, nodes, edges = run.view(attempts)
         obs = Observation(run.task.id, run.shown, graph, len(executed), mode.value, prev_action, prev_ok,
                           feedback, tuple(executed), prev_status, env.profile.value)
         reply = run.ask(obs, attempts, nodes, edges, pert)
@@ -365,6 +393,11 @@ def robosr_loop(run: EpisodeRun) -> None:
         feedback = None if status is StepStatus.EXECUTED else TIMED_OUT.format(cmd=text)
 
 
+def _with_corruptions(run: EpisodeRun) -> tuple[StepRecord, ...]:
+    c = run.corruptions
+    return tuple(dataclasses.replace(s, corruption=c[s.index]) if s.index in c else s for s in run.steps)
+
+
 def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRecord:
     run.attach_usage()
     task, agent, env = run.task, run.agent, run.env
@@ -399,7 +432,7 @@ def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRe
     return EpisodeRecord(
         task_id=task.id, number=task.number, suite=task.suite, level=task.level, family=task.family,
         agent=agent.name, privileged=bool(agent.privileged), mode=run.mode, seed=run.seed, max_steps=run.budget,
-        instruction=run.shown, steps=tuple(run.steps), end_reason=run.end, final_nodes=nodes, final_edges=edges,
+        instruction=run.shown, steps=_with_corruptions(run), end_reason=run.end, final_nodes=nodes, final_edges=edges,
         official_progress=None if scores.official.progress is None else float(scores.official.progress),
         official_success=bool(scores.official.success),
         strict_progress=float(scores.strict.progress or 0.0), strict_success=bool(scores.strict.success),
@@ -425,13 +458,15 @@ def run_benchmark(
     on_episode: Callable[[EpisodeRecord], None] | None = None,
     plots: bool = False,
     profile: Profile | str | None = None,
+    observe: Corruptor | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) a benchmark into ``out_dir`` and return the summary (also ``summary.json``)."""
     from robosr.bench.parallel import execute
 
     return execute(tasks, agent_name, dict(agent_options or {}), mode=mode, seed=seed, workers=workers,
                    out_dir=out_dir, instructions=instructions, max_steps=max_steps,
-                   perturb_probability=perturb_probability, on_episode=on_episode, plots=plots, profile=profile)
+                   perturb_probability=perturb_probability, on_episode=on_episode, plots=plots, profile=profile,
+                   observe=observe)
 
 
 def with_instructions(tasks: Iterable[Task], instructions: Mapping[int, str] | None) -> list[tuple[Task, str | None]]:

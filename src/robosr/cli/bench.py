@@ -91,6 +91,8 @@ def bench_gsr(
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
     env: Annotated[str, typer.Option("--env", help="symbolic (in-process world model) | ros (simulator node + agent over ROS topics)")] = "symbolic",
     transport: Annotated[str, typer.Option("--transport", help="with --env ros: rosbridge | rclpy")] = "rosbridge",
+    observe: Annotated[str, typer.Option("--observe", help="true | corrupted: the agent sees the true graph or one damaged by the data engine's noise model (the world and scores stay true)")] = "true",
+    noise_rate: Annotated[float, typer.Option("--noise-rate", help="with --observe corrupted: share of location edges damaged per observation; objects renamed/missing with probability R/4")] = 0.2,
 ) -> None:
     """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
 
@@ -99,6 +101,7 @@ def bench_gsr(
     rejects the request (HTTP 400/401/403/404) stops the run with a one-line error (exit 2)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from robosr.bench.corrupt import observation_model
     from robosr.bench.records import EpisodeRecord
     from robosr.bench.report import incomplete_line, table_document
     from robosr.bench.runner import run_benchmark
@@ -133,9 +136,13 @@ def bench_gsr(
         if unknown:
             typer.echo(f"warning: --instructions names config(s) not in this run: {unknown[:10]}", err=True)
     options = coerce_options(agent, agent_option or [])
+    corruptor = observation_model(observe, noise_rate)
+    if corruptor is not None and env == "ros":
+        raise ConfigError("--observe corrupted runs on the symbolic environment only (--env symbolic)")
     if out is None:
         tag = f"gen{generate}-" if generate is not None else ""
-        out = Path("runs") / f"{agent}-{mode}-{tag}seed{seed}"
+        noisy = f"noise{noise_rate:g}-" if corruptor is not None else ""
+        out = Path("runs") / f"{agent}-{mode}-{tag}{noisy}seed{seed}"
     errors = 0
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TextColumn("{task.fields[status]}"), transient=False) as progress:
@@ -167,7 +174,8 @@ def bench_gsr(
         else:
             summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
                                     instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
-                                    on_episode=on_episode, plots=plots, profile=profile)
+                                    on_episode=on_episode, plots=plots, profile=profile,
+                                    observe=corruptor)
     typer.echo(table_document([summary]))
     if errors:
         typer.echo(f"warning: {errors} episode(s) ended with an agent error (see 'error' in episodes.jsonl)", err=True)

@@ -6,7 +6,7 @@ attributes), shuffled node and edge order and added table-top distractors.  It i
 every graph, command, goal and text of a sample, so labels stay correct; none of these changes
 what the world model allows (names keep their kind, distractors stand alone on the table).
 
-Noise (:func:`corrupt`) is different: it damages only the graph shown in the prompt (dropped,
+Noise (:func:`corrupt`, from :mod:`robosr.schema.noise`, shared with the corrupted benchmark) is different: it damages only the graph shown in the prompt (dropped,
 spurious or wrong edges, flipped states) while the target and the ``scene_graph`` column stay
 clean, as in the paper's denoised training.
 """
@@ -17,7 +17,8 @@ import random
 import re
 from dataclasses import dataclass, replace
 
-from robosr.schema.graph import CLOSED, OPEN, Edge, Node, SceneGraph, make_attributes
+from robosr.schema.graph import Edge, Node, SceneGraph, make_attributes
+from robosr.schema.noise import corrupt
 from robosr.schema.vocab import COLOURS
 from robosr.schema.wire import make_node
 from robosr.world.goals import AnyOf, Assignment, Condition, Goal, HasState, Located, NotLocated, Selector
@@ -168,37 +169,4 @@ def random_view(g: SceneGraph, rng: random.Random, cfg: AugmentConfig, *, allow_
                 tuple(distractors), tuple(ops))
 
 
-def corrupt(g: SceneGraph, rng: random.Random, rate: float) -> tuple[SceneGraph, tuple[str, ...]]:
-    """A damaged copy of ``g`` and the list of what was damaged (at least one change)."""
-    edges = [e for e in g.edges]
-    nodes = list(g.nodes)
-    ids = [n.id for n in nodes]
-    ops: list[str] = []
-    loc_idx = [i for i, e in enumerate(edges) if e.relation in ("on", "in")]
-    k = max(1, round(rate * len(loc_idx)))
-    for _ in range(k):
-        kind = rng.random()
-        if kind < 0.35 and loc_idx:
-            i = loc_idx.pop(rng.randrange(len(loc_idx)))
-            ops.append(f"drop:{edges[i]}")
-            edges[i] = Edge("", "", "")
-        elif kind < 0.6 and len(ids) > 2:
-            s, o = rng.sample(ids, 2)
-            e = Edge(s, rng.choice(("on", "in", "adjacent")), o)
-            if e not in edges:
-                edges.append(e)
-                ops.append(f"spurious:{e}")
-        elif kind < 0.85 and loc_idx:
-            i = loc_idx.pop(rng.randrange(len(loc_idx)))
-            old = edges[i]
-            others = [x for x in ids if x not in (old.subject, old.object)]
-            if others:
-                edges[i] = Edge(old.subject, old.relation, rng.choice(others))
-                ops.append(f"wrong:{old}->{edges[i]}")
-        else:
-            openable = [j for j, n in enumerate(nodes) if n.state in (OPEN, CLOSED)]
-            if openable:
-                j = rng.choice(openable)
-                nodes[j] = nodes[j].with_state(CLOSED if nodes[j].state == OPEN else OPEN)
-                ops.append(f"flip:{nodes[j].id}")
-    return SceneGraph(tuple(nodes), tuple(e for e in edges if e.subject)), tuple(ops)
+__all__ = ["AugmentConfig", "View", "corrupt", "random_view"]
