@@ -101,3 +101,25 @@ def test_batch_of_completions_and_bad_columns() -> None:
         StepReward()(None, texts, **cols(GRAPH, 2))
     with pytest.raises(DataError, match="goal"):
         StepReward()(None, ["Action: END"], scene_graph=[dumps(GRAPH)], goal=[json.dumps({"x": 1})])
+
+
+def test_format_reward_grades_the_way_to_one_grounded_command() -> None:
+    from robosr.training.rewards import format_reward
+
+    valid = ["table", "red_cube1", "red_box"]
+    ladder = ["zz", "Action: zz qq", "Action: move zz", "Action: move red_cube1 qq",
+              "Action: move red_cube1 in red_box"]
+    scores = [format_reward(t, valid) for t in ladder]
+    assert scores == sorted(scores) and len(set(scores)) == len(scores), scores
+    assert scores[0] == 0.0 and scores[-1] == 1.0 and format_reward("Action: END", valid) == 1.0
+    assert 0.0 < format_reward("move red_cube1 in red_box", valid) < 1.0  # no Action: prefix
+
+
+def test_format_reward_is_off_by_default_and_weighted_when_on() -> None:
+    funcs, weights = paper_rewards()
+    assert "r_format" not in [f.__name__ for f in funcs]
+    funcs, weights = paper_rewards(lambda_format=0.7)
+    assert funcs[-1].__name__ == "r_format" and weights[-1] == 0.7
+    out = funcs[-1](None, ["Action: move a in b", "zz"], scene_graph=["{}", "{}"], goal=["", ""],
+                    valid_objects=[["a", "b"], ["a", "b"]])
+    assert out[0] == 1.0 and out[1] == 0.0

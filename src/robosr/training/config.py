@@ -125,7 +125,7 @@ class GrpoSpec:
 
 @dataclass(frozen=True, slots=True)
 class RewardSpec:
-    """``R = λ1·R_S + λ2·R_G + λ3·R_T (+ λ4·R_progress)``; see :mod:`robosr.training.rewards`."""
+    """``R = λ1·R_S + λ2·R_G + λ3·R_T (+ λ4·R_progress + λ5·R_format)``; see :mod:`robosr.training.rewards`."""
 
     lambda_step: float = 1.0
     lambda_grounding: float = 0.5
@@ -133,6 +133,7 @@ class RewardSpec:
     lambda_progress: float = 0.0
     alpha: float = 1.0  # R_S penalty for more than one executable primitive
     beta: float = 1.0  # R_T penalty for END with the goal unsatisfied
+    lambda_format: float = 0.0  # graded format/grounding shaping: reward variance for weak policies
 
 
 @dataclass(frozen=True, slots=True)

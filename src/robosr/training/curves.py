@@ -15,6 +15,7 @@ from typing import Any
 from robosr.errors import ConfigError
 
 CURVES_FILE = "curves.png"
+REWARD_CURVE_FILE = "reward_curve.json"
 NO_MATPLOTLIB = "matplotlib is not installed: no curves.png (pip install 'robosr[bench]')"
 
 
@@ -103,3 +104,30 @@ def write_curves(output_dir: str | Path, *, stage: str = "") -> tuple[str, ...]:
     title = f"{stage + ': ' if stage else ''}{out.name} ({len(history)} log entries)"
     path = plot_history(history, out / CURVES_FILE, title=title)
     return (f"curves: {path}",) if path else ("curves: nothing numeric was logged",)
+
+
+def reward_curve(history: Sequence[Mapping[str, Any]]) -> list[dict[str, float | int]]:
+    """Per logged GRPO step: mean reward, its standard deviation within groups, the share of groups
+    whose rewards were all equal (no gradient), and each reward function's mean."""
+    out: list[dict[str, float | int]] = []
+    for h in history:
+        if not isinstance(h.get("step"), int) or "reward" not in h:
+            continue
+        row: dict[str, float | int] = {"step": h["step"], "reward": float(h["reward"])}
+        for k in ("reward_std", "frac_reward_zero_std"):
+            if isinstance(h.get(k), int | float):
+                row[k] = float(h[k])
+        for k, v in h.items():
+            if k.startswith("rewards/") and k.endswith("/mean") and isinstance(v, int | float):
+                row[k.removeprefix("rewards/").removesuffix("/mean")] = float(v)
+        out.append(row)
+    return out
+
+
+def write_reward_curve(output_dir: str | Path, history: Sequence[Mapping[str, Any]]) -> Path:
+    """``reward_curve.json`` in the run folder (the figures behind the reward panel of curves.png)."""
+    from robosr.fsio import atomic_write_json
+
+    path = Path(output_dir) / REWARD_CURVE_FILE
+    atomic_write_json(path, {"format": "robosr.reward_curve", "version": 1, "steps": reward_curve(history)})
+    return path

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from robosr.errors import ConfigError
 from robosr.training.config import Recipe, Stage
-from robosr.training.curves import write_curves
+from robosr.training.curves import write_curves, write_reward_curve
 from robosr.training.rewards import paper_rewards
 from robosr.training.run import (
     RunKind,
@@ -40,7 +40,7 @@ def reward_functions(recipe: Recipe) -> tuple[list[Any], list[float]]:
     rw = recipe.reward
     return paper_rewards(lambda_step=rw.lambda_step, lambda_grounding=rw.lambda_grounding,
                          lambda_termination=rw.lambda_termination, lambda_progress=rw.lambda_progress,
-                         alpha=rw.alpha, beta=rw.beta)
+                         alpha=rw.alpha, beta=rw.beta, lambda_format=rw.lambda_format)
 
 
 def grpo_config(recipe: Recipe, *, world_size: int | None = None, use_cpu: bool | None = None) -> GRPOConfig:
@@ -142,8 +142,10 @@ def run_grpo(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     tok.save_pretrained(str(out))
     trainer.state.save_to_json(str(Path(recipe.train.output_dir) / "trainer_state.json"))  # full log history
     hist = trainer.state.log_history
+    curve = write_reward_curve(recipe.train.output_dir, hist)
     report = TrainReport("grpo", RunKind.TRAINED, recipe.train.output_dir, str(out), plan_for(recipe, world_size),
                          len(train), trainer.state.global_step, timer.seconds, logged(hist, "loss"),
-                         logged(hist, "reward"), notes=write_curves(recipe.train.output_dir, stage="grpo"))
+                         logged(hist, "reward"),
+                         notes=(*write_curves(recipe.train.output_dir, stage="grpo"), f"reward curve: {curve}"))
     write_run_files(recipe, report)
     return report

@@ -13,6 +13,14 @@ The paper's reward is ``R = λ1·R_S + λ2·R_G + λ3·R_T``:
 An optional dense reward ``R_P`` runs one world-model step: 1 if the action is
 executable and raises the goal's progress, else 0.
 
+An optional shaping reward ``R_F`` (λ5, ``lambda_format``) grades how far the
+reply's first line got towards one grounded command: 0.25 for the ``Action:``
+prefix, 0.5 x the share of its words that are verbs, ``END``, names of the scene
+or prepositions, 0.25 if the line parses as a command or ``END``.  The paper's rewards are all-or-nothing,
+so a weak policy (a tiny or briefly fine-tuned model) gets 0 for every completion
+of a group, the group's reward standard deviation is 0 and GRPO has no gradient;
+``R_F`` separates the completions of a group from the first step on.
+
 Each reward is a callable with trl's reward-function signature
 ``f(prompts, completions, **columns) -> list[float]``; the columns are the
 data engine's ``scene_graph`` (robosr JSON of SG_t), ``goal`` (goal JSON) and
@@ -165,6 +173,32 @@ def progress_reward(parsed: ParsedCompletion, scene: _Scene) -> float:
     return 1.0 if evaluate(scene.goal, out.graph).progress > scene.progress else 0.0
 
 
+_WORD = re.compile(r"[A-Za-z0-9_]+")
+_VERBS = frozenset(v.value for v in Verb) | {"end"}
+_PREPS = frozenset({"in", "on", "into", "onto", "inside", "to"})
+
+
+def format_reward(text: str, valid_objects: Sequence[str]) -> float:
+    """Graded progress towards one grounded command, in [0, 1] (see the module docstring)."""
+    line = next((ln.strip() for ln in text.splitlines()
+                 if ln.strip() and not ln.strip().lower().startswith("reasoning")), "")
+    prefixed = bool(_PREFIX.match(line))
+    body = _PREFIX.sub("", line) if prefixed else line
+    words = _WORD.findall(body)
+    if not words:
+        return 0.25 if prefixed else 0.0
+    valid = set(valid_objects)
+    known = sum(1 for w in words if w in valid or w.lower() in _VERBS or w.lower() in _PREPS) / len(words)
+    score = 0.25 * prefixed + 0.5 * known
+    if _END.match(body):
+        return score + 0.25
+    try:
+        parse_command(body)
+    except CommandParseError:
+        return score
+    return score + 0.25
+
+
 def _column(kwargs: dict[str, Any], name: str, n: int) -> list[Any]:
     if name not in kwargs:
         raise DataError(f"reward needs dataset column {name!r}; got columns {sorted(kwargs)}")
@@ -225,6 +259,19 @@ class TerminationReward(_Reward):
         return termination_reward(parsed, scene.satisfied, self.beta)
 
 
+class FormatReward(_Reward):
+    __name__ = "r_format"
+    needs_valid = True
+
+    def __call__(self, prompts: Sequence[Any] | None = None, completions: Sequence[Any] = (),
+                 **kwargs: Any) -> list[float]:
+        valid = _column(kwargs, "valid_objects", len(completions))  # needs no scene: no graph parse
+        return [format_reward(completion_text(c), list(v or ())) for c, v in zip(completions, valid)]
+
+    def score(self, parsed: ParsedCompletion, scene: _Scene, valid_objects: list[str]) -> float:
+        raise NotImplementedError  # pragma: no cover - __call__ works on the raw text
+
+
 class ProgressReward(_Reward):
     __name__ = "r_progress"
 
@@ -234,29 +281,33 @@ class ProgressReward(_Reward):
 
 def paper_rewards(*, lambda_step: float = 1.0, lambda_grounding: float = 0.5, lambda_termination: float = 1.0,
                   lambda_progress: float = 0.0, alpha: float = 1.0, beta: float = 1.0,
-                  ) -> tuple[list[_Reward], list[float]]:
-    """The reward callables and their weights (trl's ``reward_weights``); R_P only if λ4 > 0."""
+                  lambda_format: float = 0.0) -> tuple[list[_Reward], list[float]]:
+    """The reward callables and their weights (trl's ``reward_weights``); R_P only if λ4 > 0, R_F if λ5 > 0."""
     funcs: list[_Reward] = [StepReward(alpha), GroundingReward(), TerminationReward(beta)]
     weights = [lambda_step, lambda_grounding, lambda_termination]
     if lambda_progress > 0:
         funcs.append(ProgressReward())
         weights.append(lambda_progress)
+    if lambda_format > 0:
+        funcs.append(FormatReward())
+        weights.append(lambda_format)
     return funcs, weights
 
 
 def total_reward(completion: Any, scene_graph: str, goal: str, valid_objects: Sequence[str], *,
                  lambda_step: float = 1.0, lambda_grounding: float = 0.5, lambda_termination: float = 1.0,
-                 lambda_progress: float = 0.0, alpha: float = 1.0, beta: float = 1.0) -> float:
+                 lambda_progress: float = 0.0, alpha: float = 1.0, beta: float = 1.0,
+                 lambda_format: float = 0.0) -> float:
     """The weighted sum for one completion (what trl computes from :func:`paper_rewards`)."""
     funcs, weights = paper_rewards(lambda_step=lambda_step, lambda_grounding=lambda_grounding,
                                    lambda_termination=lambda_termination, lambda_progress=lambda_progress,
-                                   alpha=alpha, beta=beta)
+                                   alpha=alpha, beta=beta, lambda_format=lambda_format)
     cols = {"scene_graph": [scene_graph], "goal": [goal], "valid_objects": [list(valid_objects)]}
     return sum(w * f(None, [completion], **cols)[0] for f, w in zip(funcs, weights))
 
 
 __all__ = [
-    "END", "CompletionKind", "GroundingReward", "ParsedCompletion", "ProgressReward", "StepReward",
-    "TerminationReward", "completion_text", "grounding_reward", "paper_rewards", "parse_completion",
+    "END", "CompletionKind", "FormatReward", "GroundingReward", "ParsedCompletion", "ProgressReward", "StepReward",
+    "TerminationReward", "completion_text", "format_reward", "grounding_reward", "paper_rewards", "parse_completion",
     "progress_reward", "step_reward", "termination_reward", "total_reward",
 ]

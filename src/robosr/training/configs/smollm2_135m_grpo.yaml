@@ -39,3 +39,4 @@ reward:
   lambda_grounding: 0.5
   lambda_termination: 1.0
   lambda_progress: 0.5
+  lambda_format: 1.0  # graded shaping: reward variance in every group while the policy is weak

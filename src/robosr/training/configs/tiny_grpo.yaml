@@ -16,7 +16,7 @@ train:
   output_dir: runs/tiny/grpo
   epochs: 1
   max_steps: 5
-  learning_rate: 1.0e-4
+  learning_rate: 2.0e-3
   lr_scheduler: constant
   warmup_ratio: 0.0
   per_device_batch_size: 8
@@ -39,3 +39,4 @@ reward:
   lambda_grounding: 0.5
   lambda_termination: 1.0
   lambda_progress: 0.5
+  lambda_format: 1.0  # graded shaping: reward variance in every group while the policy is weak
