@@ -16,7 +16,7 @@ def register(app: typer.Typer) -> None:
     @data.command("build")
     def build_cmd(
         out: Annotated[Path, typer.Option("--out", help="output directory (resumed if it holds this build)")],
-        preset: Annotated[str, typer.Option(help="paper (1.6M, the paper's mix) or smoke (tiny)")] = "smoke",
+        preset: Annotated[str, typer.Option(help="paper (1.6M, the paper's mix), smoke (tiny) or ft (in-domain GSR cells, --per-cell k)")] = "smoke",
         samples: Annotated[int | None, typer.Option(help="total samples (default: the preset's)")] = None,
         workers: Annotated[int, typer.Option(min=1, help="worker processes / ray CPUs")] = 1,
         seed: Annotated[int, typer.Option(help="seed; same seed -> same dataset for any worker count")] = 0,
@@ -32,6 +32,7 @@ def register(app: typer.Typer) -> None:
                              "samples from its --tasks instead")] = None,
         tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
         fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",
+        per_cell: Annotated[int, typer.Option(min=1, help="ft preset: trajectories per GSR cell (k = 12, 24, 36)")] = 12,
     ) -> None:
         """Build a dataset (streaming, resumable, deterministic); with --domain, from a domain's tasks."""
         if domain is not None:
@@ -48,7 +49,7 @@ def register(app: typer.Typer) -> None:
         extra = tuple((source_from_json(json.loads(s)), source_share) for s in (source or []))
         base = 1.0 - source_share * len(extra)
         srcs = ((ProceduralConfig(), max(base, 0.0)),) + extra if extra else ()
-        cfg = make_preset(preset, samples=samples, seed=seed, sources=srcs)
+        cfg = make_preset(preset, samples=samples, seed=seed, sources=srcs, per_cell=per_cell)
         if mix:
             from dataclasses import replace
 

@@ -100,10 +100,36 @@ class BuildConfig:
         )
 
 
-def preset(name: str, *, samples: int | None = None, seed: int = 0, sources: tuple[tuple[Any, float], ...] = ()
-           ) -> BuildConfig:
-    """``paper``: 1.6M samples in the paper's proportions; ``smoke``: a few hundred rows in seconds."""
+FT_SAMPLES_PER_TRAJECTORY = 24
+FT_MIX = {TaskType.SCENE_TO_TEXT: 0.05, TaskType.TEXT_TO_SCENE: 0.05, TaskType.NEXT_ACTION: 0.4,
+          TaskType.FORWARD: 0.2, TaskType.INVERSE: 0.1, TaskType.GOAL_INTERP: 0.2}
+
+
+def ft_preset(per_cell: int = 12, *, seed: int = 0, task_seed: int | None = None) -> BuildConfig:
+    """In-domain post-training data: ``per_cell`` (k) planner trajectories of procedurally generated
+    tasks per GSR cell (never the evaluation configs), each decomposed into every sample type; all
+    rows are ``train`` (the evaluation is the benchmark itself)."""
+    from robosr.data.sources.gsr_cells import DEFAULT_TASK_SEED, GsrCellsConfig
+
+    units = 9 * per_cell
+    src = GsrCellsConfig(per_cell=per_cell, task_seed=DEFAULT_TASK_SEED if task_seed is None else task_seed)
+    return BuildConfig(samples=units * FT_SAMPLES_PER_TRAJECTORY, mix=tuple((t.value, s) for t, s in FT_MIX.items()),
+                       sources=((src, 1.0),), seed=seed, preset=f"ft{per_cell}",
+                       samples_per_unit=FT_SAMPLES_PER_TRAJECTORY, holdout_families=(), split_ratios=(1.0, 0.0, 0.0),
+                       shard_rows=5_000, max_units=units)
+
+
+def preset(name: str, *, samples: int | None = None, seed: int = 0, sources: tuple[tuple[Any, float], ...] = (),
+           per_cell: int = 12) -> BuildConfig:
+    """``paper``: 1.6M samples in the paper's proportions; ``smoke``: a few hundred rows in seconds;
+    ``ft``: k = ``per_cell`` in-domain trajectories per GSR cell (:func:`ft_preset`)."""
     from robosr.data.sources.procedural import ProceduralConfig
+
+    if name == "ft":
+        cfg = ft_preset(per_cell, seed=seed)
+        if sources:
+            raise ConfigError("the ft preset has its own source (gsr_cells); extra sources are not mixed in")
+        return cfg if samples is None else dataclasses.replace(cfg, samples=samples)
 
     srcs = sources or ((ProceduralConfig(), 1.0),)
     if name == "paper":
@@ -116,4 +142,4 @@ def preset(name: str, *, samples: int | None = None, seed: int = 0, sources: tup
         return BuildConfig(samples=samples or 400, mix=tuple((t.value, s) for t, s in mix.items()), sources=srcs,
                            seed=seed, preset="smoke", samples_per_unit=16, shard_rows=150,
                            holdout_families=("swap_contents", "nested_containers"))
-    raise ConfigError(f"unknown preset {name!r}; expected 'paper' or 'smoke'")
+    raise ConfigError(f"unknown preset {name!r}; expected 'paper', 'smoke' or 'ft'")

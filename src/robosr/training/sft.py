@@ -1,7 +1,9 @@
 """Stage 1: LoRA supervised fine-tuning with trl's ``SFTTrainer``.
 
 Rows are prompt/completion pairs (see :mod:`robosr.training.data`), so the loss
-covers the assistant answer only; LoRA adapts every linear layer.
+covers the assistant answer only; LoRA adapts every linear layer.  A recipe with
+``adapter`` continues that adapter instead of starting a fresh one (in-domain
+post-training, ``*_ft.yaml`` on the ``ft`` data preset).
 """
 
 from __future__ import annotations
@@ -71,6 +73,8 @@ def dry_run(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     lora_config(recipe)
     notes = check_model_source(recipe)
     rows = parquet_columns(recipe.data.train, SFT_COLUMNS)
+    if recipe.adapter:
+        notes.append(f"continues adapter: {recipe.adapter}" + ("" if Path(recipe.adapter).is_dir() else " (not built yet)"))
     if recipe.data.eval:
         parquet_columns(recipe.data.eval, SFT_COLUMNS)
     plan = plan_for(recipe, world_size)
@@ -98,10 +102,16 @@ def run_sft(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     evald = None
     if recipe.data.eval:
         evald = to_prompt_completion(load_rows(recipe.data.eval, recipe.data, SFT_COLUMNS, split="validation"), kw)
-    tok = load_tokenizer(recipe.model)
-    model = load_model(recipe.model)
+    if recipe.adapter:  # in-domain post-training: continue the base adapter (its LoRA shape, trainable)
+        from robosr.training.grpo import load_policy
+
+        model, tok, peft_config = load_policy(recipe)
+    else:
+        tok = load_tokenizer(recipe.model)
+        model = load_model(recipe.model)
+        peft_config = lora_config(recipe) if recipe.lora.enabled else None
     trainer = SFTTrainer(model=model, args=args, train_dataset=train, eval_dataset=evald, processing_class=tok,
-                         peft_config=lora_config(recipe) if recipe.lora.enabled else None)
+                         peft_config=peft_config)
     with Timer() as timer:
         trainer.train(resume_from_checkpoint=resume_arg(recipe))
     out = final_dir(recipe)
