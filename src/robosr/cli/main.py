@@ -17,7 +17,7 @@ app = typer.Typer(
 )
 core.register(app)
 
-for _module in ("gsr_tools", "bench", "data", "train", "view", "agents", "ros", "perceive", "domains"):
+for _module in ("gsr_tools", "bench", "data", "train", "view", "agents", "ros", "perceive", "domains", "experiment"):
     try:
         _mod = __import__(f"robosr.cli.{_module}", fromlist=["register"])
     except ModuleNotFoundError as _exc:  # a sub-package not present in this build

@@ -22,6 +22,7 @@ from robosr.schema.graph import SceneGraph
 
 if TYPE_CHECKING:
     from robosr.agents.model import ModelAgent
+    from robosr.bench.corrupt import Corruptor
     from robosr.tasks.task import Task
 
 
@@ -94,8 +95,10 @@ class _EpisodeProxy:
 
 
 def run_batched(tasks: Sequence[Task], agent_options: dict[str, Any], *, out_dir: str | Path, mode: str = "reference",
-                seed: int = 0, batch_size: int = 8, max_steps: int | None = None) -> dict[str, Any]:
-    """Evaluate the ``model`` agent on ``tasks`` (resuming ``out_dir``); writes and returns the bench summary."""
+                seed: int = 0, batch_size: int = 8, max_steps: int | None = None,
+                observe: Corruptor | None = None) -> dict[str, Any]:
+    """Evaluate the ``model`` agent on ``tasks`` (resuming ``out_dir``); writes and returns the bench summary.
+    ``observe`` corrupts what the model is shown (:mod:`robosr.bench.corrupt`)."""
     import dataclasses
     import time
 
@@ -105,7 +108,7 @@ def run_batched(tasks: Sequence[Task], agent_options: dict[str, Any], *, out_dir
     from robosr.bench.perturb import DEFAULT_PROBABILITY
     from robosr.bench.records import EpisodeRecord, Mode, episode_to_json
     from robosr.bench.report import build_summary, write_reports
-    from robosr.bench.runner import DEFAULT_MAX_STEPS, run_episode
+    from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile, run_episode
     from robosr.fsio import append_jsonl
 
     if batch_size < 1:
@@ -119,7 +122,8 @@ def run_batched(tasks: Sequence[Task], agent_options: dict[str, Any], *, out_dir
     options = dataclasses.asdict(cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config("model", options, run_mode, seed, budget, DEFAULT_PROBABILITY, None)  # = run_benchmark's
+    config = run_config("model", options, run_mode, seed, budget, DEFAULT_PROBABILITY, None,  # = run_benchmark's
+                        resolve_profile(run_mode, None), observe)
     _check_run_file(out, config)
     path = out / EPISODES
     done: dict[str, EpisodeRecord] = {r.task_id: r for r in load_episodes(path) if r.seed == seed}
@@ -132,7 +136,7 @@ def run_batched(tasks: Sequence[Task], agent_options: dict[str, Any], *, out_dir
     def one(task: Task) -> None:
         hub.enter()
         try:
-            rec = run_episode(task, _EpisodeProxy(hub), mode=run_mode, seed=seed, max_steps=budget)
+            rec = run_episode(task, _EpisodeProxy(hub), mode=run_mode, seed=seed, max_steps=budget, observe=observe)
         finally:
             hub.leave()
         with lock:
