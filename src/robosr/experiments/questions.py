@@ -9,8 +9,9 @@
 * **q4 — SFT versus SFT + GRPO** (the world-model rewards plus the shaping reward, see
   :mod:`robosr.training.rewards`).
 
-Every arm is evaluated closed-loop (reference protocol) on the same generated tasks; trained arms
-are shared between questions in one workspace (``q2``'s full arm is ``q3``'s augmented arm).
+Every arm is evaluated closed-loop (reference protocol) on the same generated tasks, next to the
+non-privileged symbolic ``interpreter`` as a reference row; trained arms are shared between
+questions in one workspace (``q2``'s full arm is ``q3``'s augmented arm).
 """
 
 from __future__ import annotations
@@ -119,6 +120,9 @@ def run_experiment(name: str, opts: Options, *, log: Callable[[str], None] = pri
         raise ConfigError(f"unknown experiment {name!r}; expected one of {sorted(EXPERIMENTS)}")
     ws = Workspace(opts, log)
     res = EXPERIMENTS[name](ws)
+    res["summaries"].append(ws.baseline())
+    if name == "q3":
+        res["summaries"].append(ws.baseline(corrupted=True))
     out = ws.root / name
     out.mkdir(parents=True, exist_ok=True)
     notes = [*res["notes"], f"scale: {opts.scale.value} ({_model_words(opts)}); evaluation: "

@@ -188,6 +188,17 @@ class Workspace:
         self.log(f"eval {name}: TP {summary['overall']['task_progress']:.3f} (n={summary['overall']['n']})")
         return summary
 
+    def baseline(self, agent: str = "interpreter", *, corrupted: bool = False) -> dict[str, Any]:
+        """A symbolic agent on the same tasks: the table's reference row (non-privileged interpreter)."""
+        from robosr.bench.corrupt import Corruptor
+        from robosr.bench.runner import run_benchmark
+
+        name = f"{agent}-corrupted" if corrupted else agent
+        summary = run_benchmark(self.tasks(), agent, {}, mode="reference", seed=EVAL_SEED,
+                                out_dir=self.root / "eval" / name,
+                                observe=Corruptor(self.opts.noise_rate) if corrupted else None)
+        return {**summary, "label": f"{agent} (symbolic){' / corrupted' if corrupted else ''}"}
+
     def write(self, name: str, doc: dict[str, Any]) -> Path:
         path = self.root / name
         atomic_write_json(path, doc)
