@@ -95,12 +95,15 @@ def bench_grpo(model: Path, data: Path, out: Path, steps: int) -> Path:
         "lora": {"enabled": False}, "data": {"train": str(data), "task_types": ["next_action"]},
         "train": train_common(out, steps, learning_rate=1e-4, global_batch_size=16),
         "grpo": {"num_generations": 4, "max_completion_length": 48, "beta": 0.04},
+        "reward": {"lambda_progress": 0.5, "lambda_format": 1.0},  # graded shaping: groups have reward variance
     })
     rep = run_grpo(recipe)
     step_s, tok_s = figures(_history(out), rep.steps)
     emit(figure="grpo_step", model="tiny-qwen3", completions_per_step=16, generations=4, steps=rep.steps,
          seconds_per_step=round(step_s, 3), tokens_per_second=round(tok_s, 1),
-         mean_reward=[round(r, 3) for r in rep.rewards])
+         mean_reward=[round(r, 3) for r in rep.rewards],
+         reward_std=[round(float(r.get("reward_std", 0.0)), 3)
+                     for r in json.loads((out / "reward_curve.json").read_text())["steps"]])
     return Path(rep.final_dir)
 
 
