@@ -21,6 +21,7 @@ import hashlib
 import random
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Any
 
 from robosr.errors import ConfigError
 from robosr.schema.graph import SceneGraph
@@ -35,6 +36,7 @@ class Observe(StrEnum):
 
     TRUE = "true"
     CORRUPTED = "corrupted"
+    PERCEPTION = "perception"  # render -> perceive -> belief (robosr.sim.observer), at a noise level
 
 
 def corruption_rng(seed: int, task_id: str, turn: int) -> random.Random:
@@ -62,12 +64,23 @@ class Corruptor:
         return g, ops + obj_ops
 
 
-def observation_model(observe: Observe | str, noise_rate: float = DEFAULT_NOISE_RATE) -> Corruptor | None:
-    """``None`` for the true graph, else the corruptor (``--observe`` / ``--noise-rate``)."""
+def observation_model(observe: Observe | str, noise_rate: float = DEFAULT_NOISE_RATE,
+                      noise: str = "moderate") -> Any:
+    """``None`` for the true graph (``symbolic`` is a synonym of ``true``), the corruptor
+    (``--observe corrupted --noise-rate R``) or the perception model (``--observe perception
+    --noise clean|moderate|heavy``; needs the ``perception`` extra)."""
     try:
-        kind = Observe(observe)
+        kind = Observe("true" if observe == "symbolic" else observe)
     except ValueError:
-        raise ConfigError(f"unknown observation {observe!r}; expected one of {[o.value for o in Observe]}") from None
+        raise ConfigError(f"unknown observation {observe!r}; expected one of "
+                          f"{[o.value for o in Observe] + ['symbolic']}") from None
+    if kind is Observe.PERCEPTION:
+        try:
+            from robosr.sim.observer import Perception
+        except ModuleNotFoundError as exc:
+            raise ConfigError(f"--observe perception needs the perception extra ({exc.name} is missing): "
+                              "pip install 'robosr[perception]'") from None
+        return Perception(noise)
     return Corruptor(noise_rate) if kind is Observe.CORRUPTED else None
 
 

@@ -81,8 +81,12 @@ def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, ma
            "privileged": bool(AGENTS.get(agent).privileged), "mode": mode.value, "seed": seed,
            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest,
            "profile": profile.value}
-    if observe is not None:  # only corrupted runs carry the keys: earlier run folders still resume
+    from robosr.bench.corrupt import Corruptor
+
+    if isinstance(observe, Corruptor):  # only non-symbolic runs carry the keys: earlier folders still resume
         doc.update(observe="corrupted", noise_rate=observe.rate)
+    elif observe is not None:
+        doc.update(observe="perception", noise=observe.noise)
     return doc
 
 

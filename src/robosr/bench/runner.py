@@ -143,12 +143,14 @@ def run_episode(
     instruction: str | None = None,
     perturb_probability: float = DEFAULT_PROBABILITY,
     profile: Profile | str | None = None,
-    observe: Corruptor | None = None,
+    observe: Any = None,
 ) -> EpisodeRecord:
     """Run one episode; ``max_steps`` defaults to :data:`DEFAULT_MAX_STEPS` of the mode, ``profile`` to
-    ``gsr`` in reference mode (the only profile it allows) and ``robosr`` otherwise.  ``observe``
-    (:class:`~robosr.bench.corrupt.Corruptor`) corrupts what the agent is shown; the world and the
-    scores stay on the true state."""
+    ``gsr`` in reference mode (the only profile it allows) and ``robosr`` otherwise.  ``observe`` is
+    what the agent sees instead of the true graph: a :class:`~robosr.bench.corrupt.Corruptor`
+    (``--observe corrupted``) or a :class:`robosr.sim.observer.Perception` (``--observe perception``:
+    render -> perceive -> belief; the agent's names are grounded back to true objects by place).
+    The world and the scores stay on the true state."""
     try:
         mode = Mode(mode)
     except ValueError:
@@ -168,7 +170,12 @@ def run_episode(
     try:
         t = time.perf_counter()
         priv = task if agent.privileged else None
-        first = task.graph if observe is None else observe.observe(task.graph, seed=seed, task_id=task.id, turn=0)[0]
+        if run.session is not None:
+            first = run.session.first
+        elif observe is None:
+            first = task.graph
+        else:
+            first = observe.observe(task.graph, seed=seed, task_id=task.id, turn=0)[0]
         if accepts_profile(agent):
             agent.reset(shown, first, priv, profile=prof.value)  # type: ignore[call-arg]
         else:
@@ -201,12 +208,14 @@ class EpisodeRun:
     """Mutable state of one episode (the loops below fill it in)."""
 
     __slots__ = ("agent", "agent_seconds", "budget", "corruptions", "end", "env", "error", "mode", "observe", "p",
-                 "pending_usage", "seed", "shown", "steps", "task", "visited")
+                 "pending_usage", "seed", "session", "shown", "steps", "task", "visited")
 
     def __init__(self, task: Task, agent: Agent, env: SymbolicEnvironment, mode: Mode, shown: str, budget: int,
-                 seed: int, p: float, observe: Corruptor | None = None) -> None:
+                 seed: int, p: float, observe: Any = None) -> None:
         self.task, self.agent, self.env, self.mode, self.shown = task, agent, env, mode, shown
         self.budget, self.seed, self.p, self.observe = budget, seed, p, observe
+        start = getattr(observe, "start", None)  # a stateful observation model opens a session per episode
+        self.session: Any = start(task, env.profile.value, seed) if start is not None else None
         self.corruptions: dict[int, Corruption] = {}  # turn index -> what its observation damaged
         self.steps: list[StepRecord] = []
         assert env.state is not None
@@ -227,12 +236,26 @@ class EpisodeRun:
         graph, nodes, edges = self.env.view()
         if self.observe is None:
             return graph, nodes, edges
+        if self.session is not None:
+            shown = self.session.frame(graph, fresh=turn > 0)
+            n, e = to_wire(shown)
+            if (tuple(n), tuple(e)) != (nodes, edges):
+                self.corruptions[turn] = Corruption(("perceived",), nodes, edges)
+            return shown, tuple(n), tuple(e)
         shown, ops = self.observe.observe(graph, seed=self.seed, task_id=self.task.id, turn=turn)
         if not ops:
             return graph, nodes, edges
         self.corruptions[turn] = Corruption(ops, nodes, edges)
         n, e = to_wire(shown)
         return shown, tuple(n), tuple(e)
+
+    def ground(self, text: str) -> str:
+        """The agent's command in true names (perception grounds perceived names by place)."""
+        return text if self.session is None else self.session.ground(text)
+
+    def executed(self, text: str) -> None:
+        if self.session is not None:
+            self.session.executed(text)
 
     def ask(self, obs: Observation, index: int, nodes: tuple[str, ...], edges: tuple[str, ...],
             pert: Perturbation | None) -> str | None:
@@ -307,7 +330,7 @@ def reference_loop(run: EpisodeRun) -> None:
             prev, prev_status = text, StepStatus.REPEATED.value
             continue
         guard.append(text)
-        out = env.step(text)
+        out = env.step(run.ground(text))
         status = _STATUS[out.status]
         run.steps.append(StepRecord(turn - 1, nodes, edges, reply, text, status, out.reason, out.message))
         if status is StepStatus.REFUSED or status is StepStatus.UNPARSEABLE:
@@ -317,6 +340,7 @@ def reference_loop(run: EpisodeRun) -> None:
         run.visited.append(env.state)
         if status is StepStatus.EXECUTED:
             executed.append(text)
+            run.executed(text)
         prev, prev_status = text, status.value
 
 
@@ -364,7 +388,7 @@ def robosr_loop(run: EpisodeRun) -> None:
                                         message=UNREADABLE, perturbation=pert))
             prev_action, prev_ok, prev_status, feedback = None, False, StepStatus.UNPARSEABLE.value, UNREADABLE
             continue
-        act = world.resolve(parse_command(text))
+        act = world.resolve(parse_command(run.ground(text)))
         if isinstance(act, Outcome):
             out = env.step_action(act, text)
         else:
@@ -389,6 +413,8 @@ def robosr_loop(run: EpisodeRun) -> None:
         run.visited.append(env.state)
         executed.append(text)
         canon.append(act)
+        if status is StepStatus.EXECUTED:
+            run.executed(text)
         prev_action, prev_ok, prev_status = text, status is StepStatus.EXECUTED, status.value
         feedback = None if status is StepStatus.EXECUTED else TIMED_OUT.format(cmd=text)
 

@@ -91,8 +91,9 @@ def bench_gsr(
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
     env: Annotated[str, typer.Option("--env", help="symbolic (in-process world model) | ros (simulator node + agent over ROS topics)")] = "symbolic",
     transport: Annotated[str, typer.Option("--transport", help="with --env ros: rosbridge | rclpy")] = "rosbridge",
-    observe: Annotated[str, typer.Option("--observe", help="true | corrupted: the agent sees the true graph or one damaged by the data engine's noise model (the world and scores stay true)")] = "true",
+    observe: Annotated[str, typer.Option("--observe", help="true (= symbolic) | corrupted | perception: the agent sees the true graph, one damaged by the data engine's noise model, or the belief graph perceived from rendered RGB-D frames (the world and scores stay true)")] = "true",
     noise_rate: Annotated[float, typer.Option("--noise-rate", help="with --observe corrupted: share of location edges damaged per observation; objects renamed/missing with probability R/4")] = 0.2,
+    noise: Annotated[str, typer.Option("--noise", help="with --observe perception: clean | moderate | heavy (rendered RGB-D noise, documented in robosr.sim.noise)")] = "moderate",
 ) -> None:
     """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
 
@@ -136,12 +137,12 @@ def bench_gsr(
         if unknown:
             typer.echo(f"warning: --instructions names config(s) not in this run: {unknown[:10]}", err=True)
     options = coerce_options(agent, agent_option or [])
-    corruptor = observation_model(observe, noise_rate)
+    corruptor = observation_model(observe, noise_rate, noise)
     if corruptor is not None and env == "ros":
-        raise ConfigError("--observe corrupted runs on the symbolic environment only (--env symbolic)")
+        raise ConfigError(f"--observe {observe} runs on the symbolic environment only (--env symbolic)")
     if out is None:
         tag = f"gen{generate}-" if generate is not None else ""
-        noisy = f"noise{noise_rate:g}-" if corruptor is not None else ""
+        noisy = "" if corruptor is None else f"noise{noise_rate:g}-" if observe == "corrupted" else f"{noise}-"
         out = Path("runs") / f"{agent}-{mode}-{tag}{noisy}seed{seed}"
     errors = 0
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -120,6 +120,16 @@ class PerceivedEnvironment:
     def close(self) -> None:
         self.inner.close()
 
+    def see(self, truth: SceneGraph, executed: str | None = None) -> SceneGraph:
+        """The observation of ``truth`` after ``executed`` (the agent's command text, if one was just
+        executed): prediction on the belief, then a new burst of frames — what :meth:`step` does, for a
+        driver (the benchmark runner) that executes commands on the inner environment itself."""
+        if executed is not None and self._graph is not None:
+            self._predict(executed)
+        graph = self._see(truth)
+        self._perceiver.tracker.moved = set()
+        return graph
+
     # -- internals --------------------------------------------------------------------------------
     def _predict(self, command: str) -> None:
         """What the executed command did, as the world model predicts it on the belief: the belief's
