@@ -81,8 +81,10 @@ def test_goal_answer_round_trips() -> None:
     assert text.splitlines() == ["a on table", "b in box", "c not in box", "lid closed"]
     back = P.parse_goal_answer(text)
     assert sorted(back[0]) == sorted(rels) and back[1] == [("lid", "closed")] and back[2] == [Edge("c", "in", "box")]
+    with pytest.raises(ValueError, match="unexpected 'beside'; expected one of"):
+        P.parse_goal_answer("a beside b")  # the goal grammar's error: the token and what was expected
     with pytest.raises(ValueError, match="not 'X in"):
-        P.parse_goal_answer("a beside b")
+        P.parse_goal_answer("every cube in box")  # in the grammar, but not in the grounded subset
 
 
 def test_reasoning_names_the_precondition() -> None:

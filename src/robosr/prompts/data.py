@@ -13,11 +13,14 @@ import random
 import re
 from collections.abc import Sequence
 
+from robosr.errors import GoalError
 from robosr.prompts import Message
 from robosr.schema.diff import SceneDiff
 from robosr.schema.graph import Edge, SceneGraph
 from robosr.schema.text import render_compact
 from robosr.schema.wire import node_string
+from robosr.world.goal_text import parse_goal_text, render_goal
+from robosr.world.goals import Condition, Goal, HasState, Located, NotLocated
 
 SCENE_TO_TEXT_SYSTEM = (
     "You are RoBoSR. Describe a robot's tabletop scene graph in plain English: every object, its open/closed "
@@ -212,28 +215,39 @@ def goal_messages(graph: SceneGraph, instruction: str) -> list[Message]:
 
 def goal_answer(relations: Sequence[Edge], states: Sequence[tuple[str, str]],
                 forbidden: Sequence[Edge] = ()) -> str:
-    """Sorted lines ``X in|on Y``, ``X not in|on Y`` (forbidden relations) and ``Z open|closed``."""
-    lines = sorted(f"{e.subject} {e.relation} {e.object}" for e in relations)
-    lines += sorted(f"{e.subject} not {e.relation} {e.object}" for e in forbidden)
-    lines += sorted(f"{name} {state}" for name, state in states)
-    return "\n".join(lines)
+    """Sorted lines ``X in|on Y``, ``X not in|on Y`` (forbidden relations) and ``Z open|closed``: the
+    grounded subset of the goal text (:mod:`robosr.world.goal_text`), rendered by its renderer."""
+    conds: list[Condition] = [Located(e.subject, e.relation, e.object)
+                              for e in sorted(relations, key=lambda e: (e.subject, e.relation, e.object))]
+    conds += [NotLocated(e.subject, e.relation, e.object)
+              for e in sorted(forbidden, key=lambda e: (e.subject, e.relation, e.object))]
+    conds += [HasState(n, st) for n, st in sorted(states)]
+    return render_goal(Goal(tuple(conds))) if conds else ""
 
 
 def parse_goal_answer(text: str) -> tuple[list[Edge], list[tuple[str, str]], list[Edge]]:
-    """Inverse of :func:`goal_answer`: (relations, states, forbidden); bad lines raise ``ValueError``."""
+    """Inverse of :func:`goal_answer`: (relations, states, forbidden), parsed with the goal grammar.
+
+    Anything outside the grounded subset (selectors, sets, assignments) or not in the grammar raises
+    ``ValueError`` (a :class:`~robosr.world.goal_text.GoalSyntaxError` names the token and what was expected).
+    """
+    if not text.strip():
+        return [], [], []
+    try:
+        goal = parse_goal_text(text)
+    except GoalError as exc:
+        raise ValueError(str(exc)) from None
     rels: list[Edge] = []
     states: list[tuple[str, str]] = []
     forbidden: list[Edge] = []
-    for ln in text.splitlines():
-        parts = ln.split()
-        if len(parts) == 3 and parts[1] in ("in", "on"):
-            rels.append(Edge(parts[0], parts[1], parts[2]))
-        elif len(parts) == 4 and parts[1] == "not" and parts[2] in ("in", "on"):
-            forbidden.append(Edge(parts[0], parts[2], parts[3]))
-        elif len(parts) == 2 and parts[1] in ("open", "closed"):
-            states.append((parts[0], parts[1]))
-        elif parts:
-            raise ValueError(f"goal line {ln!r} is not 'X in|on Y', 'X not in|on Y' or 'Z open|closed'")
+    for c in goal.conditions:
+        if isinstance(c, Located | NotLocated) and isinstance(c.subject, str) and isinstance(c.target, str) \
+                and c.relation in ("in", "on"):
+            (rels if isinstance(c, Located) else forbidden).append(Edge(c.subject, c.relation, c.target))
+        elif isinstance(c, HasState):
+            states.append((c.obj, c.state))
+        else:
+            raise ValueError(f"goal line {c.describe()!r} is not 'X in|on Y', 'X not in|on Y' or 'Z open|closed'")
     return rels, states, forbidden
 
 
