@@ -87,7 +87,7 @@ def build_agent(name: str, **options: Any) -> Agent:
 
 
 _BUILTIN = ("robosr.agents.planner", "robosr.agents.random", "robosr.agents.llm", "robosr.agents.interpreter",
-            "robosr.agents.model")
+            "robosr.agents.model", "robosr.agents.goal_planner")
 
 
 def _load_builtin_agents() -> None:

@@ -109,7 +109,7 @@ class _Generator:
         import torch
         from transformers import AutoModelForCausalLM, AutoTokenizer
 
-        from robosr.training.models import ensure_pad, resolve_local
+        from robosr.lm.models import ensure_pad, resolve_local
 
         base = resolve_local(cfg.model_path)
         adapter = cfg.adapter_path

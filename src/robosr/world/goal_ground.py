@@ -59,19 +59,37 @@ def ground_names(goal: Goal, graph: SceneGraph) -> Goal:
             problems.append(GroundingProblem(ProblemKind.EMPTY_SELECTION, out.describe()))
         return out
 
+    def container(rel: str, targets: tuple[str, ...], subjects: Subject) -> None:
+        inside = _subject_objects(subjects)
+        for t in targets:
+            if t in graph and ((rel == "in" and t != "table" and not graph.node(t).affordances.container)
+                               or t in inside):
+                problems.append(GroundingProblem(ProblemKind.NOT_A_CONTAINER, t))
+
     def cond(c: Condition) -> Condition:
         if isinstance(c, Located | NotLocated):
             tgt = res(c.target) if isinstance(c.target, str) else tuple(res(t) for t in c.target)
-            return type(c)(subject(c.subject, isinstance(c, Located)), c.relation, tgt)
+            subj = subject(c.subject, isinstance(c, Located))
+            if isinstance(c, Located):
+                container(c.relation, (tgt,) if isinstance(tgt, str) else tgt, subj)
+            return type(c)(subj, c.relation, tgt)
         if isinstance(c, HasState):
             n = res(c.obj)
             if n in graph and not graph.node(n).affordances.openable:
                 problems.append(GroundingProblem(ProblemKind.NOT_OPENABLE, n))
             return HasState(n, c.state)
         if isinstance(c, Assignment):
-            return Assignment(tuple(subject(g, True) for g in c.groups), c.relation,
-                              tuple(res(t) for t in c.targets), c.distinct)
+            groups = tuple(subject(g, True) for g in c.groups)
+            targets = tuple(res(t) for t in c.targets)
+            for g in groups:
+                container(c.relation, targets, g)
+            return Assignment(groups, c.relation, targets, c.distinct)
         return AnyOf(tuple(Goal(tuple(cond(x) for x in a.conditions)) for a in c.alternatives))
+
+    def _subject_objects(s: Subject) -> set[str]:
+        if isinstance(s, str):
+            return {s}
+        return set(s.names or ())
 
     out = Goal(tuple(cond(c) for c in goal.conditions), goal.description)
     if problems:

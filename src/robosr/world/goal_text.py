@@ -27,7 +27,7 @@ from robosr.errors import GoalError
 from robosr.world.goals import AnyOf, Assignment, Condition, Goal, HasState, Located, NotLocated, Selector, Subject
 
 __all__ = ["GoalGroundingError", "GoalSyntaxError", "GroundingProblem", "ProblemKind", "goal_grammar",
-           "parse_goal_text", "render_goal", "ONLY_EXCLUDED_CATEGORIES"]
+           "only_conditions", "parse_goal_text", "render_goal", "ONLY_EXCLUDED_CATEGORIES"]
 
 # "only": the other objects that must stay out of an assignment's targets (the parts of the furniture aside)
 ONLY_EXCLUDED_CATEGORIES = ("drawer", "cabinet")
@@ -51,6 +51,7 @@ class ProblemKind(StrEnum):
     NOT_OPENABLE = "not_openable"  # a state on something without one
     NOT_MOVABLE = "not_movable"  # a fixed object as a subject
     EMPTY_SELECTION = "empty_selection"  # "every green mug" in a scene without one
+    NOT_A_CONTAINER = "not_a_container"  # "x in red_cube1": nothing goes in a cube
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +69,8 @@ class GroundingProblem:
             return f"{self.name!r} cannot be opened or closed"
         if self.kind is ProblemKind.NOT_MOVABLE:
             return f"{self.name!r} is fixed in place and cannot be moved"
+        if self.kind is ProblemKind.NOT_A_CONTAINER:
+            return f"{self.name!r} is not a container: nothing can be put in it"
         return f"{self.name!r} selects nothing in the scene"
 
 
@@ -124,7 +127,8 @@ def _parse_tree(text: str) -> list[Any]:
     try:
         tree = parser.parse(text)
     except UnexpectedToken as e:
-        tok = "" if e.token.type == "$END" else str(e.token)
+        token = getattr(e, "token", None)
+        tok = "" if token is None or token.type == "$END" else str(token)
         expected = _literal_names(parser, e.expected)
         raise GoalSyntaxError(text, tok, e.line if e.line != -1 else _last_line(text), e.column, expected) from None
     except UnexpectedCharacters as e:
@@ -216,13 +220,14 @@ def _expand(conds: Sequence[Any]) -> tuple[Condition, ...]:
     for c in conds:
         if isinstance(c, _OnlyMarker):
             out.append(c.assignment)
-            out += _only_conditions(c.assignment)
+            out += only_conditions(c.assignment)
         else:
             out.append(c)
     return tuple(out)
 
 
-def _only_conditions(a: Assignment) -> list[Condition]:
+def only_conditions(a: Assignment) -> list[Condition]:
+    """What ``only`` after an assignment adds: per target, no other object (furniture parts aside) at it."""
     members = tuple(dict.fromkeys(x for g in a.groups for x in _subject_names(g)))
     other = Selector(exclude=members, exclude_categories=ONLY_EXCLUDED_CATEGORIES)
     return [NotLocated(other, "at", t) for t in a.targets]
@@ -289,7 +294,7 @@ def _render_lines(conds: Sequence[Condition]) -> list[str]:
         c = conds[i]
         if isinstance(c, Assignment) and c.distinct and c.targets:
             try:
-                extra = _only_conditions(c)
+                extra = only_conditions(c)
             except GoalError:
                 extra = []
             if extra and tuple(conds[i + 1:i + 1 + len(extra)]) == tuple(extra):

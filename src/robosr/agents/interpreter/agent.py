@@ -108,9 +108,7 @@ class InterpreterAgent:
             raise GoalError("InterpreterAgent.act called before reset()")
         if it.goal is None or self._world is None or self._goal is None:
             self.status = AgentStatus.NOT_UNDERSTOOD
-            reason = it.failure.value if it.failure else "goal_error"
-            why = it.message if it.failure else (self._error or "the goal could not be compiled")
-            return f"I cannot interpret the instruction ({reason}): {why}\n{robosr_action_answer(END)}"
+            return self._cannot(it)
         try:
             state = self._observe(obs.graph)
         except (SceneGraphError, GoalError) as exc:
@@ -145,6 +143,11 @@ class InterpreterAgent:
         left = len(self._plan)
         note = " (re-planned after a mismatch)" if mismatch else ""
         return robosr_action_answer(text, f"{self._summary()}; {left} more command(s) after this{note}")
+
+    def _cannot(self, it: Interpretation) -> str:
+        reason = it.failure.value if it.failure else "goal_error"
+        why = it.message if it.failure else (self._error or "the goal could not be compiled")
+        return f"I cannot interpret the instruction ({reason}): {why}\n{robosr_action_answer(END)}"
 
     def _summary(self) -> str:
         it = self.interpretation

@@ -1,0 +1,98 @@
+"""The ``goal-planner`` agent: parse the instruction once (option ``parser=``), then plan optimally.
+
+The goal comes from a registered goal parser (:mod:`robosr.agents.goalparse`; default the ``cascade``
+rules -> model); acting is the interpreter's loop -- A* from the *observed* graph after every step,
+state-consistency corrections -- and every ``Reasoning:`` line carries the parsed goal text.
+``goal_parse`` (a :class:`~robosr.agents.goalparse.GoalParse`, ``to_json()``) is what an episode
+record stores.  The ``interpreter`` agent is this loop with the rules reader (non-strict).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from robosr.agents.base import AGENTS, AgentConfig
+from robosr.agents.goalparse import GoalParse, GoalParser, build_parser
+from robosr.agents.interpreter.agent import InterpreterAgent
+from robosr.agents.interpreter.interpret import Interpretation
+from robosr.errors import ConfigError, GoalError
+from robosr.prompts import END, robosr_action_answer
+from robosr.schema.graph import SceneGraph
+from robosr.world.goals import ground
+from robosr.world.model import World
+
+if TYPE_CHECKING:
+    from robosr.tasks.task import Task
+
+
+class GoalPlannerAgent(InterpreterAgent):
+    name = "goal-planner"
+    privileged = False
+
+    def __init__(self, parser: GoalParser, *, replan_every_step: bool = True, max_expansions: int = 200_000) -> None:
+        super().__init__(replan_every_step=replan_every_step, max_expansions=max_expansions)
+        self.parser = parser
+        self.goal_parse: GoalParse | None = None
+
+    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None) -> None:
+        """``task`` is ignored: this agent is not privileged."""
+        gp = self.parser.parse(instruction, graph)
+        self.goal_parse = gp
+        self.interpretation = Interpretation(instruction, gp.goal, None, None, gp.text or gp.detail)
+        self.status = self.status.ACTING
+        self.corrections = []
+        self.plans = 0
+        self._expected = None
+        self._last = None
+        self._plan = []
+        self._world = World(graph)
+        self._goal = None
+        self._error = None
+        if gp.goal is not None:
+            try:
+                self._goal = ground(gp.goal, self._world, graph)
+            except GoalError as exc:
+                self._error = str(exc)
+
+    def _cannot(self, it: Interpretation) -> str:
+        gp = self.goal_parse
+        if gp is not None and gp.goal is None:
+            why = f"{gp.reason.value if gp.reason else 'refused'}: {gp.detail}"
+        else:
+            why = self._error or "the goal could not be compiled"
+        return f"I cannot turn the instruction into a goal ({why}).\n{robosr_action_answer(END)}"
+
+    def _summary(self) -> str:
+        gp = self.goal_parse
+        text = (gp.text if gp is not None else "").replace("\n", "; ")
+        return f"goal ({gp.parser if gp else '?'}): {text}"
+
+
+@AGENTS.register("goal-planner")
+@dataclass(frozen=True)
+class GoalPlannerConfig(AgentConfig):
+    """``parser``: a registered goal parser (rules, model, llm, cascade); ``llm_model`` appends the LLM to a
+    cascade (or configures ``parser=llm``); ``adapter`` overrides the shipped model adapter."""
+
+    name: ClassVar[str] = "goal-planner"
+    privileged: ClassVar[bool] = False
+    parser: str = "cascade"
+    adapter: str = ""
+    llm_base_url: str = "http://127.0.0.1:8000/v1"
+    llm_model: str = ""
+    replan_every_step: bool = True
+    max_expansions: int = 200_000
+
+    def build(self) -> GoalPlannerAgent:
+        opts: dict[str, Any] = {}
+        if self.parser == "cascade":
+            opts = {"llm_base_url": self.llm_base_url, "llm_model": self.llm_model}
+        elif self.parser == "llm":
+            if not self.llm_model:
+                raise ConfigError("goal-planner parser=llm needs llm_model (the model the endpoint serves)")
+            opts = {"base_url": self.llm_base_url, "model": self.llm_model}
+        elif self.parser == "model" and self.adapter:
+            opts = {"adapter": self.adapter}
+        return GoalPlannerAgent(build_parser(self.parser, **opts), replan_every_step=self.replan_every_step,
+                                max_expansions=self.max_expansions)

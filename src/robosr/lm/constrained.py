@@ -1,0 +1,118 @@
+"""Grammar-constrained greedy decoding: the model can only write goal text that parses and names the scene.
+
+Library choice (tried in the order transformers-cfg, llguidance, xgrammar, outlines, on CPU with
+transformers 5): ``transformers-cfg`` 0.2.7 raises ``NotImplementedError: Tokenizer not supported:
+TokenizersBackend`` for transformers-5 tokenizers; ``llguidance`` works, is a small wheel without a
+torch pin, builds the token mask on the CPU in microseconds and -- decisively -- reads grammars in
+*Lark syntax*, so the decoding grammar is derived from the one ``goal.lark`` the parser uses: its rules
+verbatim, with the open terminals (``NAME``, ``KIND``, ``COLOUR``) narrowed to the names, categories
+and colours of the observed scene and the keywords written as plain strings (llguidance's lexer has no
+look-arounds).  xgrammar and outlines were therefore not needed.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Sequence
+from typing import Any
+
+from robosr.errors import ConfigError
+from robosr.world.goal_text import goal_grammar
+
+_RULES_END = "// Keywords end at a word boundary"
+_KEYWORDS = {"_NOT": "not", "_EACH": "each", "_OF": "of", "_ONE": "one", "_ANY": "any", "_OR": "or", "_AND": "and",
+             "_EVERY": "every", "_FAMILY": "family", "_INITIALLY": "initially", "_EXCEPT": "except", "_KIND": "kind",
+             "DISTINCT": "distinct", "ONLY": "only"}
+
+
+def _alts(words: Sequence[str]) -> str:
+    return " | ".join(json.dumps(w) for w in sorted(set(words), key=lambda w: (-len(w), w)))
+
+
+def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequence[str]) -> str:
+    """``goal.lark`` specialised to one scene, in llguidance's Lark dialect."""
+    if not names:
+        raise ConfigError("constrained decoding needs at least one scene name")
+    text = goal_grammar()
+    rules = text[:text.index(_RULES_END)]
+    lines = []
+    for ln in rules.splitlines():
+        ln = re.sub(r"//.*$", "", ln)
+        ln = re.sub(r"->\s*\w+", "", ln).rstrip()
+        ln = re.sub(r"^\?", "", ln)
+        ln = re.sub(r"^(\s*)\|", r"\1|", ln)
+        if ln.strip():
+            lines.append(ln)
+    body = "\n".join(lines)
+    body = body.replace("?subject", "subject").replace("?modifier", "modifier").replace("?target", "target")
+    kind_words = sorted(set(kinds) | {"object"})
+    terms = [f"{k}: {json.dumps(v)}" for k, v in _KEYWORDS.items()]
+    terms += ['REL: "in" | "on" | "at"', 'STATE: "open" | "closed"',
+              f"COLOUR: {_alts(colours) if colours else json.dumps('red')}",
+              'KIND: KWORD ("/" KWORD)*', f"KWORD: {_alts(kind_words)}", f"NAME: {_alts(names)}",
+              '_sep: ";" | _NL', '_NL: "\\n"', '%ignore " "']
+    return body + "\n" + "\n".join(terms) + "\n"
+
+
+class GrammarDecoder:
+    """Greedy decoding of a causal LM under a Lark grammar (llguidance token masks)."""
+
+    def __init__(self, tokenizer: Any) -> None:
+        try:
+            import llguidance
+            import llguidance.hf
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ConfigError("constrained decoding needs llguidance (pip install llguidance)") from exc
+        self.tokenizer = tokenizer
+        self._llg = llguidance
+        self._lltok = llguidance.hf.from_tokenizer(tokenizer)
+
+    def check(self, grammar: str) -> str:
+        """The llguidance grammar spec, or :class:`ConfigError` naming the problem."""
+        spec = self._llg.LLMatcher.grammar_from_lark(grammar)
+        m = self._llg.LLMatcher(self._lltok, spec)
+        if m.is_error():
+            raise ConfigError(f"decoding grammar rejected by llguidance: {m.get_error()}")
+        return str(spec)
+
+    def generate(self, model: Any, prompt_ids: Sequence[int], grammar: str | None, *, max_new_tokens: int = 96,
+                 eos_ids: Sequence[int] = ()) -> str:
+        """Greedy continuation of ``prompt_ids``; with ``grammar``, every token is one the grammar allows."""
+        import llguidance.torch as lt
+        import torch
+
+        matcher = None
+        bitmask = None
+        if grammar is not None:
+            matcher = self._llg.LLMatcher(self._lltok, self._llg.LLMatcher.grammar_from_lark(grammar))
+            if matcher.is_error():
+                raise ConfigError(f"decoding grammar rejected by llguidance: {matcher.get_error()}")
+            bitmask = lt.allocate_token_bitmask(1, self._lltok.vocab_size)
+        eos = set(eos_ids) | {self._lltok.eos_token}
+        out: list[int] = []
+        with torch.inference_mode():
+            ids = torch.tensor([list(prompt_ids)], dtype=torch.long)
+            res = model(input_ids=ids, use_cache=True)
+            past = res.past_key_values
+            for _ in range(max_new_tokens):
+                logits = res.logits[:, -1, :].float()
+                if matcher is not None and bitmask is not None:
+                    lt.fill_next_token_bitmask(matcher, bitmask, 0)
+                    width = min(logits.shape[-1], self._lltok.vocab_size)
+                    view = logits[:, :width]
+                    lt.apply_token_bitmask_inplace(view, bitmask)
+                    if logits.shape[-1] > width:
+                        logits[:, width:] = float("-inf")
+                tok = int(torch.argmax(logits, dim=-1))
+                if tok in eos:
+                    break
+                out.append(tok)
+                if matcher is not None:
+                    if not matcher.consume_token(tok):  # pragma: no cover - the mask forbids this
+                        break
+                    if matcher.is_stopped():
+                        break
+                res = model(input_ids=torch.tensor([[tok]], dtype=torch.long), past_key_values=past, use_cache=True)
+                past = res.past_key_values
+        return str(self.tokenizer.decode(out, skip_special_tokens=True))

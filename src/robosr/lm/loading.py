@@ -1,0 +1,48 @@
+"""Inference-time loading: base weights (local dir, ``pkg:`` wheel, GGUF) + an optional LoRA adapter,
+merged, on the CPU, once per process."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from robosr.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class LoadedLM:
+    model: Any
+    tokenizer: Any
+    eos_ids: tuple[int, ...]
+
+
+@functools.cache
+def load_lm(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0) -> LoadedLM:
+    """``base`` may be ``pkg:NAME``; with ``gguf_file`` the weights are de-quantised by transformers."""
+    import torch
+    from transformers import AutoModelForCausalLM, AutoTokenizer
+
+    from robosr.lm.models import ensure_pad, resolve_local
+
+    if threads:
+        torch.set_num_threads(threads)
+    src = resolve_local(base)
+    if not Path(src).exists():
+        raise ConfigError(f"base weights {src!r} do not exist")
+    kw: dict[str, Any] = {"gguf_file": gguf_file} if gguf_file else {}
+    tok = AutoTokenizer.from_pretrained(src, **kw)
+    ensure_pad(tok)
+    model = AutoModelForCausalLM.from_pretrained(src, dtype=torch.float32, **kw)
+    if adapter:
+        if not (Path(adapter) / "adapter_config.json").is_file():
+            raise ConfigError(f"adapter {adapter!r} has no adapter_config.json")
+        from peft import PeftModel
+
+        model = PeftModel.from_pretrained(model, adapter).merge_and_unload()
+    eos = [i for t in ("<|im_end|>", "<|endoftext|>") if isinstance(i := tok.convert_tokens_to_ids(t), int)
+           and i >= 0 and i != tok.unk_token_id]
+    if tok.eos_token_id is not None:
+        eos.append(int(tok.eos_token_id))
+    return LoadedLM(model.eval(), tok, tuple(dict.fromkeys(eos)))
