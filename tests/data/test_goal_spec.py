@@ -1,0 +1,49 @@
+"""goal_spec samples: answers are goal text that grounds to the sample's goal; held-out constructions
+go to test only."""
+
+from __future__ import annotations
+
+import json
+import random
+
+from robosr.bench.goal_accuracy import goal_accuracy
+from robosr.data.goal_spec import HELD_OUT_FAMILIES, make_sample, rename_scene, rows, samples
+from robosr.data.instructions import HELD_OUT_CONSTRUCTIONS
+from robosr.world.goal_ground import ground_names
+from robosr.world.goal_text import parse_goal_text
+
+ITEMS = list(samples(240, 3))
+
+
+def test_answers_parse_ground_and_mean_the_goal() -> None:
+    for s in ITEMS:
+        g = ground_names(parse_goal_text(s.text), s.graph)
+        assert goal_accuracy(g, s.goal, s.graph).correct, (s.instruction, s.text)
+
+
+def test_held_out_constructions_and_families_only_in_test() -> None:
+    rs = rows(ITEMS)
+    for r, s in zip(rs, ITEMS):
+        meta = json.loads(r["meta"])
+        held = set(meta["features"]) | {meta["construction"]}
+        if held & set(HELD_OUT_CONSTRUCTIONS):
+            assert r["heldout"] == "construction" and r["split"] == "test"
+        elif s.family in HELD_OUT_FAMILIES:
+            assert r["heldout"] == "family" and r["split"] == "test"
+        else:
+            assert r["heldout"] == "none"
+    train = [r for r in rs if r["split"] == "train"]
+    assert train and all(r["heldout"] == "none" for r in train)
+    assert {r["heldout"] for r in rs} == {"none", "construction", "family"}
+    assert not any(w in r["instruction"].lower() for r in train for w in ("from the bottom", "from the top",
+                                                                            " that are ", " which are "))
+
+
+def test_many_constructions_families_and_renamed_scenes() -> None:
+    assert len({s.construction for s in ITEMS}) >= 8
+    assert len({s.family for s in ITEMS}) >= 10
+    g0 = next(s.graph for s in ITEMS if "short_cabinet" in s.graph)
+    g = rename_scene(g0, random.Random(0))
+    assert not any("short_cabinet" in n for n in g.ids) and len(g.ids) == len(g0.ids)
+    s = next(x for x in (make_sample(g, "state", random.Random(i)) for i in range(20)) if x is not None)
+    assert parse_goal_text(s.text).conditions[0].state in ("open", "closed")  # type: ignore[union-attr]

@@ -1,0 +1,47 @@
+"""The decoding grammar is goal.lark narrowed to a scene: it accepts the scene's goal text only."""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+pytest.importorskip("llguidance")
+pytest.importorskip("transformers")
+
+from robosr.data.goal_spec import samples  # noqa: E402
+from robosr.lm.constrained import decoding_grammar  # noqa: E402
+from robosr.prompts.goals import scene_colours, scene_kinds, scene_names  # noqa: E402
+
+
+@functools.cache
+def _tok():  # type: ignore[no-untyped-def]
+    import llguidance.hf
+    from tokenizers import Tokenizer
+    from transformers import PreTrainedTokenizerFast
+
+    from robosr.lm.models import qwen3_tokenizer_dir
+
+    tok = PreTrainedTokenizerFast(tokenizer_object=Tokenizer.from_file(f"{qwen3_tokenizer_dir()}/tokenizer.json"),
+                                  eos_token="<|im_end|>")
+    return tok, llguidance.hf.from_tokenizer(tok)
+
+
+def _accepts(grammar: str, text: str) -> bool:
+    import llguidance
+
+    tok, ll = _tok()
+    m = llguidance.LLMatcher(ll, llguidance.LLMatcher.grammar_from_lark(grammar))
+    return all(m.consume_token(t) for t in tok.encode(text, add_special_tokens=False)) and m.is_accepting()
+
+
+def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
+    items = list(samples(12, 7))
+    for s in items:
+        g = decoding_grammar(list(dict.fromkeys([*scene_names(s.graph), *s.graph.ids])), scene_kinds(s.graph),
+                             scene_colours(s.graph))
+        assert _accepts(g, s.text), s.text
+    s = items[0]
+    g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph))
+    assert not _accepts(g, "purple_cube42 in table")
+    assert not _accepts(g, "every cube into table")
