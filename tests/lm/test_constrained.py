@@ -9,9 +9,9 @@ import pytest
 pytest.importorskip("llguidance")
 pytest.importorskip("transformers")
 
-from robosr.data.goal_spec import samples  # noqa: E402
-from robosr.lm.constrained import decoding_grammar  # noqa: E402
-from robosr.prompts.goals import scene_colours, scene_kinds, scene_names  # noqa: E402
+from robosr.data.goal_spec import samples
+from robosr.lm.constrained import decoding_grammar
+from robosr.prompts.goals import scene_colours, scene_kinds, scene_names
 
 
 @functools.cache

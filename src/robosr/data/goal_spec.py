@@ -164,14 +164,14 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
             return None
         text, goal = _sentence(fr, g, rng, construction, feats), fr.goal
     elif family == "two_moves":
-        a, b = _move(g, rng, rng.choice(("move_colour", "move_names"))), _move(g, rng, "move_colour")
-        if a is None or b is None or set(a.objects) & set(b.objects):
+        fa, fb = _move(g, rng, rng.choice(("move_colour", "move_names"))), _move(g, rng, "move_colour")
+        if fa is None or fb is None or set(fa.objects) & set(fb.objects):
             return None
         construction = rng.choice(("imperative", "modal_request", "declarative_want"))
-        s1 = _sentence(a, g, rng, construction, feats)
-        s2 = _sentence(b, g, rng, "imperative", feats)
+        s1 = _sentence(fa, g, rng, construction, feats)
+        s2 = _sentence(fb, g, rng, "imperative", feats)
         text = s1.rstrip("?") + rng.choice((", and then ", " and ", "; then ", ". after that, ")) + s2
-        goal = Goal(a.goal.conditions + b.goal.conditions)
+        goal = Goal(fa.goal.conditions + fb.goal.conditions)
     elif family == "move_and_close":
         fr = _move(g, rng, rng.choice(("move_colour", "move_kind", "move_names")))
         if fr is None or not g.node(fr.target).affordances.openable:
@@ -203,11 +203,11 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
         if len(boxes) < 2 or not kinds:
             return None
         conds: list[Condition] = []
-        for b in boxes:
-            c = g.node(b).colours[0]
+        for box in boxes:
+            c = g.node(box).colours[0]
             xs = tuple(x for x in _small(g) if g.node(x).category in kinds and g.node(x).colours == (c,))
             if xs:
-                conds.append(Located(Selector(names=xs) if len(xs) > 1 else xs[0], "in", b))
+                conds.append(Located(Selector(names=xs) if len(xs) > 1 else xs[0], "in", box))
         if not conds:
             return None
         kp = I.objects_phrase(("kinds", *kinds) if len(kinds) > 1 else ("kind", kinds[0]), g, 0, rng)
@@ -224,19 +224,19 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
             items = [x for x in _small(g) if g.node(x).category not in ("cube", "mug")]
             if len(items) < 2:
                 return None
-            objs = rng.sample(items, min(len(drawers), rng.randint(2, 3), len(items)))
-            a = Assignment(tuple(objs), "in", tuple(drawers), True)
-            op = I.objects_phrase(("names", *objs), g, 0, rng)
+            picked = rng.sample(items, min(len(drawers), rng.randint(2, 3), len(items)))
+            assign = Assignment(tuple(picked), "in", tuple(drawers), True)
+            op = I.objects_phrase(("names", *picked), g, 0, rng)
             how = I.distinct_phrase(rng, True)
         else:
-            xs = [x for x in _small(g) if g.node(x).category in ("cube", "mug") and _single_colour(g, x)]
+            members = [x for x in _small(g) if g.node(x).category in ("cube", "mug") and _single_colour(g, x)]
             groups: dict[str, list[str]] = {}
-            for x in xs:
+            for x in members:
                 groups.setdefault(_single_colour(g, x) or "", []).append(x)
             if not 2 <= len(groups) <= len(drawers):
                 return None
-            a = Assignment(tuple(Selector(names=tuple(v)) for v in groups.values()), "in", tuple(drawers), True)
-            kinds = sorted({g.node(x).category for x in xs})
+            assign = Assignment(tuple(Selector(names=tuple(v)) for v in groups.values()), "in", tuple(drawers), True)
+            kinds = sorted({g.node(x).category for x in members})
             op = I.objects_phrase(("kinds", *kinds) if len(kinds) > 1 else ("kind", kinds[0]), g, 0, rng)
             how = I.colour_groups_phrase(rng)
         construction = rng.choice(("imperative", "modal_request", "declarative_want"))
@@ -244,7 +244,7 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
         core = f"{rng.choice(I.PUT)} {op.text} {where}, {how}"
         text = {"imperative": core, "modal_request": f"could you {core}?",
                 "declarative_want": f"i want {op.text} {where}, {how}"}[construction]
-        goal = Goal((a, *only_conditions(a)))
+        goal = Goal((assign, *only_conditions(assign)))
     protect = set(scene_names(g)) | set(g.ids)
     return GoalSpecSample(I.noise(text, rng, tuple(protect)), g, goal, render_goal(compact_goal(goal, g)), family,
                           construction, tuple(feats))
