@@ -32,7 +32,9 @@ def scene_names(graph: SceneGraph) -> list[str]:
 
 
 def scene_kinds(graph: SceneGraph) -> list[str]:
-    return sorted({n.category for n in graph.nodes if n.affordances.movable})
+    """Categories a selector may name: the small movable things (boxes are targets, not subjects)."""
+    return sorted({n.category for n in graph.nodes if n.affordances.movable
+                   and n.category not in ("box", "lid_box", "drawer", "cabinet", "table")})
 
 
 def scene_colours(graph: SceneGraph) -> list[str]:
