@@ -11,7 +11,7 @@ pytest.importorskip("transformers")
 
 from robosr.data.goal_spec import samples
 from robosr.lm.constrained import decoding_grammar
-from robosr.prompts.goals import scene_colours, scene_kinds, scene_names
+from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
 
 
 @functools.cache
@@ -39,9 +39,14 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     items = list(samples(12, 7))
     for s in items:
         g = decoding_grammar(list(dict.fromkeys([*scene_names(s.graph), *s.graph.ids])), scene_kinds(s.graph),
-                             scene_colours(s.graph))
+                             scene_colours(s.graph), *scene_roles(s.graph))
         assert _accepts(g, s.text), s.text
     s = items[0]
     g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph))
     assert not _accepts(g, "purple_cube42 in table")
     assert not _accepts(g, "every cube into table")
+    roles = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
+    cube = next(n for n in s.graph.ids if "cube" in n or "mug" in n)
+    assert _accepts(roles, f"{cube} on table")
+    assert not _accepts(roles, f"table in {cube}")  # a subject must move, a target must receive
+    assert not _accepts(roles, f"{cube} open")

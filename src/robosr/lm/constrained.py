@@ -30,12 +30,42 @@ def _alts(words: Sequence[str]) -> str:
     return " | ".join(json.dumps(w) for w in sorted(set(words), key=lambda w: (-len(w), w)))
 
 
-def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequence[str]) -> str:
-    """``goal.lark`` specialised to one scene, in llguidance's Lark dialect."""
+# Roles of names, narrowed per scene: what can move (subjects), receive (targets) and open (states).
+_ROLE_EDITS = (
+    ("     | NAME STATE", "     | SNAME STATE"),
+    ("REL DISTINCT nameset [ONLY]", "REL DISTINCT tnameset [ONLY]"),
+    ("REL _ONE _OF nameset", "REL _ONE _OF tnameset"),
+    ("?subject: NAME", "?subject: MNAME"),
+    ("        | nameset", "        | mnameset"),
+    ("_INITIALLY REL NAME", "_INITIALLY REL TNAME"),
+    ("_EXCEPT nameset", "_EXCEPT mnameset"),
+    ("?target: NAME", "?target: TNAME"),
+    ("_ONE _OF nameset                                         -> target_set",
+     "_ONE _OF tnameset                                         -> target_set"),
+)
+
+
+def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequence[str],
+                     movable: Sequence[str] | None = None, targets: Sequence[str] | None = None,
+                     openable: Sequence[str] | None = None) -> str:
+    """``goal.lark`` specialised to one scene, in llguidance's Lark dialect.
+
+    With ``movable``/``targets``/``openable`` the name slots are narrowed by role (a subject is something
+    that moves, a target something that receives, a state something that opens), so the decoder cannot
+    write ``x in red_cube1`` or ``red_box open``; otherwise every slot takes any of ``names``.
+    """
     if not names:
         raise ConfigError("constrained decoding needs at least one scene name")
     text = goal_grammar()
     rules = text[:text.index(_RULES_END)]
+    for old, new in _ROLE_EDITS:
+        if old not in rules:
+            raise ConfigError(f"goal.lark changed: the decoding grammar cannot find {old!r}")
+        rules = rules.replace(old, new)
+    if openable is not None and not openable:  # nothing opens here: no state conditions at all
+        rules = "\n".join(ln for ln in rules.splitlines() if "SNAME STATE" not in ln) + "\n"
+    rules += 'mnameset: "{" [MNAME ("," MNAME)*] "}"\ntnameset: "{" [TNAME ("," TNAME)*] "}"\n'
+
     lines = []
     for ln in rules.splitlines():
         ln = re.sub(r"//.*$", "", ln)
@@ -51,6 +81,8 @@ def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequen
     terms += ['REL: "in" | "on" | "at"', 'STATE: "open" | "closed"',
               f"COLOUR: {_alts(colours) if colours else json.dumps('red')}",
               'KIND: KWORD ("/" KWORD)*', f"KWORD: {_alts(kind_words)}", f"NAME: {_alts(names)}",
+              f"MNAME: {_alts(movable or names)}", f"TNAME: {_alts(targets or names)}",
+              f"SNAME: {_alts(openable if openable is not None else names) or json.dumps(names[0])}",
               '_sep: ";" | _NL', '_NL: "\\n"', '%ignore " "']
     return body + "\n" + "\n".join(terms) + "\n"
 

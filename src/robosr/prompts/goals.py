@@ -31,6 +31,19 @@ def scene_names(graph: SceneGraph) -> list[str]:
     return [short_name(graph, n.id) for n in graph.nodes if n.category != "cabinet"]
 
 
+def scene_roles(graph: SceneGraph) -> tuple[list[str], list[str], list[str]]:
+    """(movable, target, openable) names, short and full, for role-narrowed decoding."""
+    def both(nodes: list[str]) -> list[str]:
+        return list(dict.fromkeys([*(short_name(graph, n) for n in nodes), *nodes]))
+
+    nodes = graph.nodes
+    movable = both([n.id for n in nodes if n.affordances.movable and n.category not in ("drawer", "cabinet")])
+    targets = both([n.id for n in nodes if n.affordances.container or n.category in ("table", "plate", "box",
+                                                                                         "lid_box", "drawer")])
+    openable = both([n.id for n in nodes if n.affordances.openable])
+    return movable, targets, openable
+
+
 def scene_kinds(graph: SceneGraph) -> list[str]:
     """Categories a selector may name: the small movable things (boxes are targets, not subjects)."""
     return sorted({n.category for n in graph.nodes if n.affordances.movable

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 
 from robosr.agents.goalparse.base import GOAL_PARSERS, GoalParse, GoalParserConfig, RefusalReason, from_goal_text
 from robosr.errors import ConfigError
-from robosr.prompts.goals import goal_spec_messages, scene_colours, scene_kinds, scene_names
+from robosr.prompts.goals import goal_spec_messages, scene_colours, scene_kinds, scene_names, scene_roles
 from robosr.schema.graph import SceneGraph
 
 SHIPPED_ADAPTER = "pkg:robosr/lm/adapters/goal_smollm2"
@@ -50,7 +50,9 @@ class ModelGoalParser:
         if self.cfg.constrained:
             names = scene_names(graph)
             names = list(dict.fromkeys([*names, *graph.ids]))
-            grammar = decoding_grammar(names, scene_kinds(graph), scene_colours(graph))
+            movable, targets, openable = scene_roles(graph)
+            grammar = decoding_grammar(names, scene_kinds(graph), scene_colours(graph), movable, targets,
+                                       openable)
         decoder = self._decoder or GrammarDecoder(tok)
         return decoder.generate(self.lm.model, list(ids), grammar, max_new_tokens=self.cfg.max_new_tokens,
                                 eos_ids=self.lm.eos_ids)
