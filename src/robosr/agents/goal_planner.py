@@ -39,7 +39,11 @@ class GoalPlannerAgent(InterpreterAgent):
         """``task`` is ignored: this agent is not privileged."""
         gp = self.parser.parse(instruction, graph)
         self.goal_parse = gp
-        self.interpretation = Interpretation(instruction, gp.goal, None, None, gp.text or gp.detail)
+        last = getattr(self.parser, "last", None)  # the rules reader keeps its full reading (kind, evidence)
+        if isinstance(last, Interpretation) and last.instruction == instruction and gp.parser == "rules":
+            self.interpretation = last
+        else:
+            self.interpretation = Interpretation(instruction, gp.goal, None, None, gp.text or gp.detail)
         self.status = self.status.ACTING
         self.corrections = []
         self.plans = 0
@@ -56,6 +60,8 @@ class GoalPlannerAgent(InterpreterAgent):
                 self._error = str(exc)
 
     def _cannot(self, it: Interpretation) -> str:
+        if it.failure is not None:  # the rules reader's own typed reason, worded as the interpreter always did
+            return super()._cannot(it)
         gp = self.goal_parse
         if gp is not None and gp.goal is None:
             why = f"{gp.reason.value if gp.reason else 'refused'}: {gp.detail}"

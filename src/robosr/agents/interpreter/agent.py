@@ -171,7 +171,14 @@ class InterpreterConfig(AgentConfig):
     max_expansions: int = 200_000
 
     def build(self) -> InterpreterAgent:
-        return InterpreterAgent(replan_every_step=self.replan_every_step, max_expansions=self.max_expansions)
+        """An alias: the ``goal-planner`` agent with the (lenient) ``rules`` goal parser."""
+        from robosr.agents.goal_planner import GoalPlannerAgent
+        from robosr.agents.goalparse.rules import RulesParser
+
+        agent = GoalPlannerAgent(RulesParser(strict=False), replan_every_step=self.replan_every_step,
+                                 max_expansions=self.max_expansions)
+        agent.name = "interpreter"
+        return agent
 
 
 __all__ = ["AgentStatus", "Correction", "InterpreterAgent", "InterpreterConfig", "Mismatch"]
