@@ -83,4 +83,4 @@ def test_goal_planner_refusal_ends_with_a_reason() -> None:
     from robosr.agents.base import Observation
 
     reply = agent.act(Observation("t", "juggle the teapots", t.graph, 0, "reference"))
-    assert "cannot turn the instruction into a goal" in reply and reply.endswith("Action: END")
+    assert "cannot interpret the instruction (unknown_object)" in reply and reply.endswith("Action: END")
