@@ -108,9 +108,7 @@ class InterpreterAgent:
             raise GoalError("InterpreterAgent.act called before reset()")
         if it.goal is None or self._world is None or self._goal is None:
             self.status = AgentStatus.NOT_UNDERSTOOD
-            reason = it.failure.value if it.failure else "goal_error"
-            why = it.message if it.failure else (self._error or "the goal could not be compiled")
-            return f"I cannot interpret the instruction ({reason}): {why}\n{robosr_action_answer(END)}"
+            return self._cannot(it)
         try:
             state = self._observe(obs.graph)
         except (SceneGraphError, GoalError) as exc:
@@ -146,6 +144,11 @@ class InterpreterAgent:
         note = " (re-planned after a mismatch)" if mismatch else ""
         return robosr_action_answer(text, f"{self._summary()}; {left} more command(s) after this{note}")
 
+    def _cannot(self, it: Interpretation) -> str:
+        reason = it.failure.value if it.failure else "goal_error"
+        why = it.message if it.failure else (self._error or "the goal could not be compiled")
+        return f"I cannot interpret the instruction ({reason}): {why}\n{robosr_action_answer(END)}"
+
     def _summary(self) -> str:
         it = self.interpretation
         assert it is not None
@@ -168,7 +171,14 @@ class InterpreterConfig(AgentConfig):
     max_expansions: int = 200_000
 
     def build(self) -> InterpreterAgent:
-        return InterpreterAgent(replan_every_step=self.replan_every_step, max_expansions=self.max_expansions)
+        """An alias: the ``goal-planner`` agent with the (lenient) ``rules`` goal parser."""
+        from robosr.agents.goal_planner import GoalPlannerAgent
+        from robosr.agents.goalparse.rules import RulesParser
+
+        agent = GoalPlannerAgent(RulesParser(strict=False), replan_every_step=self.replan_every_step,
+                                 max_expansions=self.max_expansions)
+        agent.name = "interpreter"
+        return agent
 
 
 __all__ = ["AgentStatus", "Correction", "InterpreterAgent", "InterpreterConfig", "Mismatch"]
