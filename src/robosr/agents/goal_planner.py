@@ -35,8 +35,9 @@ class GoalPlannerAgent(InterpreterAgent):
         self.parser = parser
         self.goal_parse: GoalParse | None = None
 
-    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None) -> None:
-        """``task`` is ignored: this agent is not privileged."""
+    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None, *,
+              profile: str = "robosr") -> None:
+        """``task`` is ignored: this agent is not privileged.  Plans under the environment's ``profile``."""
         gp = self.parser.parse(instruction, graph)
         self.goal_parse = gp
         last = getattr(self.parser, "last", None)  # the rules reader keeps its full reading (kind, evidence)
@@ -50,7 +51,7 @@ class GoalPlannerAgent(InterpreterAgent):
         self._expected = None
         self._last = None
         self._plan = []
-        self._world = World(graph)
+        self._world = World(graph, profile)
         self._goal = None
         self._error = None
         if gp.goal is not None:

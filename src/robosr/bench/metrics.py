@@ -79,6 +79,9 @@ class Failure(StrEnum):
 _REFUSED = (StepStatus.REFUSED, StepStatus.REPEATED)
 
 
+_MISREAD = ("wrong", "not_parsed", "ungrounded")  # goal-accuracy outcomes that are Goal Understanding Errors
+
+
 def _refused(r: EpisodeRecord, s: StepRecord) -> bool:
     """A refused command: a precondition refusal, or a refused repetition where that is a refusal
     (robosr's modes, and v1 reference runs whose guard ended the episode; GSR-bench's own guard in
@@ -142,6 +145,8 @@ def failure_category(r: EpisodeRecord) -> Failure | None:
     episode, which is not the agent's to fail)."""
     if not r.finished or episode_class(r) is EpisodeClass.TRUE_SUCCESS:
         return None
+    if r.goal_match in _MISREAD:  # the agent's parsed goal is not the task's: it misunderstood
+        return Failure.GOAL_UNDERSTANDING
     if ended_on_invalid(r):
         return refusal_category(r.steps[-1])
     if r.end_reason is EndReason.UNPARSEABLE:

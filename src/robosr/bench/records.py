@@ -139,6 +139,8 @@ class EpisodeRecord:
     error: str | None = None
     profile: str = "gsr"  # semantics profile of the environment (robosr.world.profiles)
     parsed_goal: str | None = None  # the goal a goal-parsing agent read from the instruction
+    # goal accuracy of that parse against the evaluator's goal (robosr.bench.goal_accuracy.GoalMatch)
+    goal_match: str | None = None
     seconds: float = 0.0  # whole episode, agent included
     agent_seconds: float = 0.0  # inside agent.reset/act
     scoring_seconds: float = 0.0  # final official + strict scoring and record assembly
@@ -190,7 +192,7 @@ def episode_to_json(r: EpisodeRecord) -> dict[str, Any]:
         "official_met_any_step": r.official_met_any_step, "strict_met_any_step": r.strict_met_any_step,
         "goal_subjects": list(r.goal_subjects), "goal_targets": list(r.goal_targets),
         "moved": [list(m) for m in r.moved], "error": r.error, "profile": r.profile,
-        "parsed_goal": r.parsed_goal, "seconds": r.seconds,
+        "parsed_goal": r.parsed_goal, "goal_match": r.goal_match, "seconds": r.seconds,
         "agent_seconds": r.agent_seconds, "scoring_seconds": r.scoring_seconds,
     }
 
@@ -263,6 +265,7 @@ _EPISODE_KEYS = {
     "goal_subjects", "goal_targets", "moved", "error", "seconds", "agent_seconds", "scoring_seconds",
 }
 _EPISODE_KEYS_V2 = _EPISODE_KEYS | {"profile", "parsed_goal"}
+_EPISODE_OPTIONAL_V2 = frozenset({"goal_match"})
 
 
 def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
@@ -271,7 +274,8 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
             and "version" in doc:
         raise VersionError(f"unsupported episode version {version!r}; this robosr reads "
                            f"{list(READABLE_EPISODE_VERSIONS)}", path=f"{path}.version")
-    d = _check_keys(doc, path, _EPISODE_KEYS_V2 if version == 2 else _EPISODE_KEYS)
+    d = _check_keys(doc, path, _EPISODE_KEYS_V2 if version == 2 else _EPISODE_KEYS,
+                    _EPISODE_OPTIONAL_V2 if version == 2 else frozenset())
     if d["format"] != EPISODE_FORMAT:
         raise SchemaError(f"expected format {EPISODE_FORMAT!r}, got {d['format']!r}", path=f"{path}.format")
     steps = d["steps"]
@@ -303,6 +307,7 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
         moved=tuple((m[0], m[1], m[2]) for m in moved), error=_typed(d, "error", str, path, nullable=True),
         profile=_typed(d, "profile", str, path) if version == 2 else "robosr",
         parsed_goal=_typed(d, "parsed_goal", str, path, nullable=True) if version == 2 else None,
+        goal_match=_typed(d, "goal_match", str, path, nullable=True) if "goal_match" in d else None,
         seconds=float(_typed(d, "seconds", num, path)), agent_seconds=float(_typed(d, "agent_seconds", num, path)),
         scoring_seconds=float(_typed(d, "scoring_seconds", num, path)),
     )

@@ -63,7 +63,7 @@ from robosr.bench.records import (
 )
 from robosr.bench.symbolic import SymbolicEnvironment
 from robosr.bench.symbolic import clear_cache as _clear_compiled
-from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
+from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError, RobosrError
 from robosr.schema.graph import SceneGraph
 from robosr.schema.wire import to_wire
 from robosr.tasks.gsr.judge import JudgeKind, official_score
@@ -191,6 +191,23 @@ def run_episode(
         loop(run)
     t_score = time.perf_counter()
     return finish_episode(run, t_start, t_score)
+
+
+def _goal_parse(agent: Agent, task: Task) -> tuple[str | None, str | None]:
+    """A goal-parsing agent's parse (``goal_parse``, or a plain ``parsed_goal`` text) and its goal
+    accuracy against the evaluator's goal (separates Goal Understanding Errors from planning ones)."""
+    gp = getattr(agent, "goal_parse", None)
+    if gp is None:
+        parsed = getattr(agent, "parsed_goal", None)
+        return (parsed if isinstance(parsed, str) else None), None
+    from robosr.bench.goal_accuracy import goal_accuracy
+
+    text = gp.text if gp.ok else f"refused ({gp.reason.value if gp.reason else 'no reason'}): {gp.detail}"
+    try:
+        match = goal_accuracy(gp.goal, task.goal, task.graph).match.value
+    except RobosrError:
+        match = None
+    return text, match
 
 
 def resolve_profile(mode: Mode, profile: Profile | str | None) -> Profile:
@@ -453,7 +470,7 @@ def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRe
         if state.loc[i] != world.initial.loc[i] and (e := world.location_edge(state, i)) is not None
     )
     subjects, targets = goal_roles(task.goal, task.graph)
-    parsed = getattr(agent, "parsed_goal", None)
+    parsed, match = _goal_parse(agent, task)
     t_end = time.perf_counter()
     return EpisodeRecord(
         task_id=task.id, number=task.number, suite=task.suite, level=task.level, family=task.family,
@@ -464,7 +481,7 @@ def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRe
         strict_progress=float(scores.strict.progress or 0.0), strict_success=bool(scores.strict.success),
         official_met_any_step=bool(official_any), strict_met_any_step=bool(strict_any),
         goal_subjects=subjects, goal_targets=targets, moved=moved, error=run.error, profile=env.profile.value,
-        parsed_goal=parsed if isinstance(parsed, str) else None,
+        parsed_goal=parsed, goal_match=match,
         seconds=t_end - t_start, agent_seconds=run.agent_seconds, scoring_seconds=t_end - t_score,
     )
 

@@ -83,8 +83,9 @@ class InterpreterAgent:
         self._plan: list[Action] = []
         self._error: str | None = None
 
-    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None) -> None:
-        """``task`` is ignored: this agent is not privileged."""
+    def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None, *,
+              profile: str = "robosr") -> None:
+        """``task`` is ignored: this agent is not privileged.  Plans under the environment's ``profile``."""
         self.interpretation = interpret(instruction, graph)
         self.status = AgentStatus.ACTING
         self.corrections = []
@@ -92,7 +93,7 @@ class InterpreterAgent:
         self._expected = None
         self._last = None
         self._plan = []
-        self._world = World(graph)
+        self._world = World(graph, profile)
         self._goal = None
         self._error = None
         if self.interpretation.goal is not None:
