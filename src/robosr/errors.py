@@ -121,3 +121,7 @@ class FrameError(PerceptionError):
 
 class DomainError(SchemaError):
     """A declarative domain or domain task file is malformed (names the file, the path and what was expected)."""
+
+
+class FileAccessError(RobosrError):
+    """A path cannot be written (or a folder made): it is a directory, sits under a file, or is not writable."""

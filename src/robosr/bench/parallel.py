@@ -46,8 +46,9 @@ from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode
 from robosr.bench.resume import resume_episode
 from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile, run_episode, with_instructions
 from robosr.errors import ConfigError, EndpointConfigError, SchemaError
-from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text
+from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text, ensure_dir
 from robosr.redact import redact, redact_json
+from robosr.textio import load_json, os_problem, parse_json
 from robosr.world.profiles import Profile
 
 if TYPE_CHECKING:
@@ -86,39 +87,45 @@ def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, ma
     return doc
 
 
-def _check_run_file(out: Path, config: dict[str, Any]) -> None:
+def _check_run_file(out: Path, config: dict[str, Any]) -> bool:
+    """Refuse a folder that holds another configuration; ``True`` when ``run.json`` is already there."""
     path = out / RUN_FILE
-    if path.exists():
-        try:
-            old = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise SchemaError(f"{path} is not valid JSON: {exc}") from None
-        if isinstance(old, dict) and "profile" not in old:
-            old = {**old, "profile": Profile.ROBOSR.value}  # runs before profiles used robosr's rules
-        if old != config:
-            diff = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k))
-            raise ConfigError(f"{out} holds a run with a different configuration (differs in {diff}); "
-                              f"use another --out folder or delete {path}")
-    else:
-        atomic_write_json(path, config)
+    if not path.exists():
+        return False
+    old = load_json(path, SchemaError)
+    if isinstance(old, dict) and "profile" not in old:
+        old = {**old, "profile": Profile.ROBOSR.value}  # runs before profiles used robosr's rules
+    if old != config:
+        diff = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k)) if isinstance(old, dict) \
+            else ["the whole file"]
+        raise ConfigError(f"{out} holds a run with a different configuration (differs in {diff}); "
+                          f"use another --out folder or delete {path}")
+    return True
 
 
 def load_episodes(path: Path) -> list[EpisodeRecord]:
-    """Finished episodes of ``episodes.jsonl``; a torn last line (crash mid-write) is dropped from the file."""
+    """Finished episodes of ``episodes.jsonl``; a torn last line (crash mid-write, possibly inside a UTF-8
+    character) is dropped from the file, any other bad line is an error naming it (the file is kept)."""
     if not path.exists():
         return []
-    lines = path.read_text(encoding="utf-8").splitlines()
+    try:
+        lines = path.read_bytes().split(b"\n")
+    except OSError as exc:
+        raise SchemaError(os_problem(exc, path)) from None
+    if lines and not lines[-1].strip():
+        lines.pop()
     records: list[EpisodeRecord] = []
     for i, line in enumerate(lines):
         if not line.strip():
             continue
+        where = f"{path}:{i + 1}"
         try:
-            doc = json.loads(line)
-        except json.JSONDecodeError as exc:
+            doc = parse_json(line, where, SchemaError)
+        except SchemaError:
             if i == len(lines) - 1:
-                atomic_write_text(path, "".join(ln + "\n" for ln in lines[:i]))
+                atomic_write_text(path, "".join(ln.decode("utf-8") + "\n" for ln in lines[:i]))
                 break
-            raise SchemaError(f"{path}:{i + 1}: not valid JSON: {exc}") from None
+            raise
         records.append(episode_from_json(doc, f"{path.name}:{i + 1}"))
     return records
 
@@ -180,6 +187,10 @@ def execute(
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
+    if budget < 1:
+        raise ConfigError(f"max_steps must be >= 1, got {budget}")
+    if not 0.0 <= perturb_probability <= 1.0:  # also refuses NaN
+        raise ConfigError(f"perturb probability must be in [0, 1], got {perturb_probability}")
     ids = [t.id for t in tasks]
     dup = sorted({i for i in ids if ids.count(i) > 1}) if len(set(ids)) != len(ids) else []
     if dup:
@@ -187,11 +198,13 @@ def execute(
     cfg_obj = agent_config(agent_name, agent_options)  # validates the options before any work
     agent_options = dataclasses.asdict(cfg_obj)
     known = secret_values(agent_options)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = ensure_dir(out_dir)
     config = run_config(agent_name, agent_options, mode, seed, budget, perturb_probability, instructions, prof,
                         observe)
-    _check_run_file(out, redact_json(config, known))
+    run_doc = redact_json(config, known)
+    # run.json is written with the first episode, so a run that fails before any work (an agent that
+    # cannot be built, an option out of range) leaves the folder free for the corrected command.
+    pinned = _check_run_file(out, run_doc)
     episodes_path = out / EPISODES
     wanted = set(ids)
     loaded = {(r.task_id, r.seed): r for r in load_episodes(episodes_path) if r.task_id in wanted}
@@ -205,9 +218,16 @@ def execute(
     streak: list[EpisodeRecord] = []
     stopped: str | None = None
 
+    def pin() -> None:
+        nonlocal pinned
+        if not pinned:
+            atomic_write_json(out / RUN_FILE, run_doc)
+            pinned = True
+
     def finish(rec: EpisodeRecord, doc: dict[str, Any]) -> bool:
         """Record one episode; False when the run should stop (too many unfinished in a row)."""
         nonlocal stopped
+        pin()
         append_jsonl(episodes_path, redact_json(doc, known))
         done[(rec.task_id, rec.seed)] = rec
         if on_episode is not None:
@@ -249,9 +269,10 @@ def execute(
         raise EndpointConfigError(f"{msg}; the run stopped ({kept} finished episode(s) kept in {episodes_path})") \
             from None
     wall = time.perf_counter() - t0
+    pin()
     records = [done[(t.id, seed)] for t in tasks if (t.id, seed) in done]
     summary = build_summary(records, config, wall_seconds=wall, workers=workers, total=len(tasks),
-                            stopped=stopped)
+                            stopped=stopped, new_episodes=len(todo))
     summary = redact_json(summary, known)
     write_reports(out, summary, plots=plots)
     return summary

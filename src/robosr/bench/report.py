@@ -8,7 +8,6 @@ instruction-following agents.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from robosr.bench.records import EpisodeRecord
 from robosr.errors import RobosrError, SchemaError, VersionError
 from robosr.fsio import atomic_write_json, atomic_write_text
 from robosr.tasks.task import LEVEL_TITLES, LEVELS, SUITES
+from robosr.textio import load_json
 
 SUMMARY_FORMAT = "robosr.bench.summary"
 SUMMARY_VERSION = 2
@@ -59,12 +59,16 @@ def agent_settings(config: dict[str, Any]) -> dict[str, Any] | None:
 
 
 def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, wall_seconds: float = 0.0,
-                  workers: int = 1, total: int | None = None, stopped: str | None = None) -> dict[str, Any]:
+                  workers: int = 1, total: int | None = None, stopped: str | None = None,
+                  new_episodes: int | None = None) -> dict[str, Any]:
     """The run's summary; ``total``: the episodes the run was asked for.  Unfinished = total -
     finished: the infrastructure failures and the episodes never attempted (a run that stopped early).
     ``overall.task_progress`` is over the finished episodes; ``task_progress_all`` counts every
-    unfinished episode as 0 (``strict_task_progress_all`` likewise)."""
+    unfinished episode as 0 (``strict_task_progress_all`` likewise).  ``new_episodes``: how many of
+    ``records`` this invocation ran (the rest were resumed from disk); the rate and wall time in
+    ``timing`` describe that work only (``None``: all of them)."""
     agg = summarise(records)
+    fresh = len(records) if new_episodes is None else new_episodes
     total = len(records) if total is None else total
     finished = [r for r in records if r.finished]
     failed = sorted(r.task_id for r in records if not r.finished)
@@ -93,7 +97,10 @@ def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, w
                      "unfinished_ids": failed[:50], "stopped": stopped},
         "timing": {
             "episodes": len(records),
+            "episodes_this_invocation": fresh,
+            "episodes_resumed": len(records) - fresh,
             "wall_seconds_this_invocation": wall_seconds,
+            "episodes_per_second_this_invocation": fresh / wall_seconds if fresh and wall_seconds > 0 else None,
             "workers": workers,
             "episode_seconds": sum(r.seconds for r in records),
             "agent_seconds": sum(r.agent_seconds for r in records),
@@ -105,12 +112,9 @@ def load_summary(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     if p.is_dir():
         p = p / "summary.json"
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"no benchmark summary at {p}") from None
-    except json.JSONDecodeError as exc:
-        raise SchemaError(f"{p} is not valid JSON: {exc}") from None
+    if not p.exists():
+        raise SchemaError(f"no benchmark summary at {p}")
+    doc = load_json(p, SchemaError)
     if not isinstance(doc, dict) or doc.get("format") != SUMMARY_FORMAT:
         raise SchemaError(f"{p} is not a robosr benchmark summary (format {SUMMARY_FORMAT!r})")
     if doc.get("version") not in READABLE_SUMMARY_VERSIONS:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -55,13 +54,11 @@ def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
 def read_instructions(path: Path) -> dict[int, str]:
     """``{"<config number>": "<instruction>", ...}`` -> ``{number: instruction}``."""
     from robosr.errors import SchemaError
+    from robosr.textio import load_json, unsafe_character
 
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"instructions file not found: {path}") from None
-    except json.JSONDecodeError as exc:
-        raise SchemaError(f"{path} is not valid JSON: {exc}") from None
+    if not path.exists():
+        raise SchemaError(f"instructions file not found: {path}")
+    doc = load_json(path, SchemaError)
     if not isinstance(doc, dict):
         raise SchemaError(f"{path}: expected an object mapping config numbers to instructions")
     out: dict[int, str] = {}
@@ -70,6 +67,10 @@ def read_instructions(path: Path) -> dict[int, str]:
             raise SchemaError(f"{path}: key {k!r} is not a config number")
         if not isinstance(v, str) or not v.strip():
             raise SchemaError(f"{path}: instruction for config {k} must be a non-empty string, got {v!r}")
+        bad = unsafe_character(v, allow="\n\t")
+        if bad is not None:
+            raise SchemaError(f"{path}: instruction for config {k} contains {bad} (a control or "
+                              "bidirectional-override character)")
         out[int(k)] = v
     return out
 

@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
+
+if TYPE_CHECKING:
+    from robosr.tasks.task import Task
 
 gsr_app = typer.Typer(help="GSR-bench configs: import (and generate, with the bench extra).", no_args_is_help=True)
 
@@ -41,9 +44,12 @@ def gsr_generate(
     seed: Annotated[int, typer.Option("--seed", "-s", help="generator seed")] = 0,
 ) -> None:
     """Generate procedural GSR-bench tasks (valid, planner-solvable) in the saved_configs.yaml schema."""
+    from robosr.errors import ConfigError
     from robosr.tasks.generate import generate_tasks
     from robosr.tasks.gsr.writer import write_gsr_yaml
 
+    if per_cell < 1:
+        raise ConfigError(f"--per-cell needs N >= 1 tasks per cell, got {per_cell}")
     tasks = generate_tasks(per_cell, seed)
     n = write_gsr_yaml(tasks, out)
     typer.echo(f"wrote {n} configs ({per_cell} per cell, seed {seed}) to {out}")
@@ -69,19 +75,17 @@ def plan_cmd(
         from robosr.cli.domains import plan_domain
 
         return plan_domain(domain_file, task_file, as_json=as_json, max_expansions=max_expansions, engine=engine)
+    from robosr.errors import ConfigError, PlanningError
     from robosr.world.profiles import Profile, profile_of
 
     prof = profile_of(profile)
     if engine == "fd" and prof is not Profile.ROBOSR:
-        from robosr.errors import ConfigError
-
         raise ConfigError("the PDDL export (--engine fd) encodes the robosr profile only; use --engine astar "
                           "for --profile gsr")
     if engine not in ("astar", "fd"):
-        from robosr.errors import ConfigError
-
         raise ConfigError(f"--engine must be 'astar' or 'fd', got {engine!r}")
-    from robosr.errors import PlanningError
+    if max_expansions < 1:
+        raise ConfigError(f"--max-expansions must be >= 1, got {max_expansions}")
     from robosr.planning.search import plan
     from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
     from robosr.tasks.scoring import score_final
@@ -89,15 +93,7 @@ def plan_cmd(
     from robosr.world.model import Action, World
 
     path = configs if configs is not None else sample_configs_path()
-    tasks = load_gsr_tasks(path)
-    if number is not None:
-        chosen = [t for t in tasks if t.number == number]
-        if not chosen:
-            from robosr.errors import ConfigError
-
-            known = ", ".join(str(t.number) for t in tasks[:20]) + (" ..." if len(tasks) > 20 else "")
-            raise ConfigError(f"--number {number}: no config with that number in {path} (it has {known})")
-        tasks = chosen
+    tasks = select_number(load_gsr_tasks(path), number, path)
     failed = 0
     for task in tasks:
         t0 = time.perf_counter()
@@ -144,6 +140,19 @@ def plan_cmd(
         raise typer.Exit(1)
 
 
+def select_number(tasks: list[Task], number: int | None, path: Path) -> list[Task]:
+    """All tasks, or the one numbered ``number`` (a number the file lacks is an error, not an empty run)."""
+    if number is None:
+        return tasks
+    chosen = [t for t in tasks if t.number == number]
+    if not chosen:
+        from robosr.errors import ConfigError
+
+        known = ", ".join(str(t.number) for t in tasks[:20]) + (" ..." if len(tasks) > 20 else "")
+        raise ConfigError(f"--number {number}: no config with that number in {path} (it has {known})")
+    return chosen
+
+
 def pddl_cmd(
     configs: Annotated[Optional[Path], typer.Argument(help="saved_configs.yaml (default: the bundled sample)")] = None,  # noqa: UP045
     out: Annotated[Path, typer.Option("--out", "-o", help="folder for domain.pddl and one <task>.pddl per task")] = Path("pddl"),
@@ -161,9 +170,8 @@ def pddl_cmd(
     from robosr.world.goals import ground
     from robosr.world.model import World
 
-    tasks = load_gsr_tasks(configs if configs is not None else sample_configs_path())
-    if number is not None:
-        tasks = [t for t in tasks if t.number == number]
+    path = configs if configs is not None else sample_configs_path()
+    tasks = select_number(load_gsr_tasks(path), number, path)
     for task in tasks:
         world = World(task.graph)
         domain, problem = export_pddl(world, ground(task.goal, world), name=task.id).write(out, task.id)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import typer
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rv = app(args=argv, standalone_mode=False)
     except RobosrError as exc:
-        typer.echo(f"error: {exc}", err=True)
+        typer.echo("error: " + " ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip()), err=True)
         return 2
     except typer.Exit as exc:
         return int(exc.exit_code or 0)
@@ -49,7 +50,13 @@ def main(argv: list[str] | None = None) -> int:
         if callable(show) and isinstance(code, int):
             show()
             return code
-        raise
+        # The safety net, not the fix: every bad input must meet a precise RobosrError at its source. One
+        # line still, so scripts parsing stderr never meet a traceback (ROBOSR_TRACEBACK=1 re-raises).
+        if os.environ.get("ROBOSR_TRACEBACK"):
+            raise
+        first = " ".join(str(exc).split())[:500]
+        typer.echo(f"error: internal error ({type(exc).__name__}): {first}", err=True)
+        return 2
     return rv if isinstance(rv, int) else 0
 
 

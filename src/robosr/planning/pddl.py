@@ -45,7 +45,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from robosr.errors import PlanningError
-from robosr.fsio import atomic_write_text
+from robosr.fsio import atomic_write_text, ensure_dir
 from robosr.planning.search import candidate_actions
 from robosr.schema.graph import SceneGraph
 from robosr.world.commands import Command, Prep
@@ -185,8 +185,7 @@ class PddlTask:
 
     def write(self, directory: str | Path, stem: str = "problem") -> tuple[Path, Path]:
         """Write ``domain.pddl`` and ``<stem>.pddl`` into ``directory`` (atomically); returns both paths."""
-        out = Path(directory)
-        out.mkdir(parents=True, exist_ok=True)
+        out = ensure_dir(directory)
         domain, problem = out / "domain.pddl", out / f"{stem}.pddl"
         atomic_write_text(domain, self.domain)
         atomic_write_text(problem, self.problem)

@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from robosr.errors import SchemaError, UnknownKeyError, VersionError
+from robosr.errors import SchemaError, UnknownKeyError, VersionError, WireFormatError
 from robosr.schema.graph import AABB, Edge, Geometry, Node, Pose, SceneGraph, make_attributes
 from robosr.schema.vocab import DEFAULT_CATEGORIES, Affordances, CategoryVocabulary, Keypoint
 
@@ -178,27 +178,24 @@ def from_json_dict(doc: Any, categories: CategoryVocabulary = DEFAULT_CATEGORIES
 
 
 def loads(text: str) -> SceneGraph:
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SchemaError(f"not valid JSON: {exc}") from None
-    return from_json_dict(doc)
+    from robosr.textio import parse_json
+
+    return from_json_dict(parse_json(text, "scene graph", SchemaError))
 
 
 def load_any(path: str | Path) -> SceneGraph:
     """Read a robosr JSON scene graph, or a GSR wire JSON (``{"nodes": [str], "edges": [str]}``)."""
     from robosr.schema.wire import from_wire_doc
+    from robosr.textio import load_json
 
     p = Path(path)
+    doc = load_json(p, SchemaError)
     try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"file not found: {p}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise SchemaError(f"{p} is not valid JSON: {exc}") from None
-    if isinstance(doc, Mapping) and "format" in doc:
-        return from_json_dict(doc)
-    return from_wire_doc(doc)
+        if isinstance(doc, Mapping) and "format" in doc:
+            return from_json_dict(doc)
+        return from_wire_doc(doc)
+    except (SchemaError, WireFormatError) as exc:  # name the file, keep the precise class
+        raise type(exc)(f"{p}: {exc}") from None
 
 
 _VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter, defaultdict
+from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import StrEnum
 
 from robosr.errors import SceneGraphInvalid
-from robosr.schema.graph import PSEUDO_NODES, STATES, SceneGraph
+from robosr.schema.graph import PSEUDO_NODES, STATES, Node, SceneGraph
 from robosr.schema.vocab import DEFAULT_RELATIONS, RelationKind, RelationVocabulary
+from robosr.textio import unsafe_character
 
 
 class ProblemCode(StrEnum):
@@ -27,6 +30,8 @@ class ProblemCode(StrEnum):
     MULTIPLE_PARENTS = "multiple_parents"
     PART_CYCLE = "part_cycle"
     OVER_CAPACITY = "over_capacity"
+    UNSAFE_ID = "unsafe_id"
+    NON_FINITE_GEOMETRY = "non_finite_geometry"
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,6 +69,12 @@ def validate(graph: SceneGraph, relations: RelationVocabulary = DEFAULT_RELATION
     for n in graph.nodes:
         if not n.id or n.id != n.id.strip():
             add(Problem(ProblemCode.EMPTY_ID, repr(n.id), "node id must be non-empty without surrounding spaces"))
+        elif (bad := unsafe_character(n.id)) is not None:
+            add(Problem(ProblemCode.UNSAFE_ID, repr(n.id), f"node id contains {bad}; control, line-break and "
+                        "bidirectional-override characters make an id print as another one"))
+        for where, values in _geometry_values(n):
+            if not all(math.isfinite(v) for v in values):
+                add(Problem(ProblemCode.NON_FINITE_GEOMETRY, n.id, f"{where} {tuple(values)} is not finite"))
         if n.state is not None and n.state not in STATES:
             add(Problem(ProblemCode.INVALID_STATE, n.id, f"state {n.state!r} is not one of {list(STATES)}"))
         elif n.state is not None and not n.affordances.openable:
@@ -129,6 +140,18 @@ def validate(graph: SceneGraph, relations: RelationVocabulary = DEFAULT_RELATION
     for cycle in _cycles(part_parent):
         add(Problem(ProblemCode.PART_CYCLE, cycle[0], "part_of cycle: " + " -> ".join(cycle + [cycle[0]])))
     return ValidationReport(tuple(problems))
+
+
+def _geometry_values(n: Node) -> Iterator[tuple[str, tuple[float, ...]]]:
+    g = n.geometry
+    if g is not None and g.pose is not None:
+        yield "geometry.pose.position", tuple(g.pose.position)
+        yield "geometry.pose.yaw", (g.pose.yaw,)
+    if g is not None and g.aabb is not None:
+        yield "geometry.aabb.min", tuple(g.aabb.min)
+        yield "geometry.aabb.max", tuple(g.aabb.max)
+    for k in n.affordances.keypoints:
+        yield f"affordances.keypoints.{k.name}", tuple(k.position)
 
 
 def _cycles(parent: dict[str, str]) -> list[list[str]]:

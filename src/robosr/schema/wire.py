@@ -16,15 +16,15 @@ from robosr.errors import WireFormatError
 from robosr.schema.graph import STATES, Edge, Geometry, Node, SceneGraph, make_attributes
 from robosr.schema.vocab import DEFAULT_CATEGORIES, CategoryVocabulary
 
-_NODE = re.compile(r"^(?P<name>[^()\s]+)(?:\((?P<state>[a-z_]+)\))?$")
-_EDGE = re.compile(r"^(?P<s>[^()\s]+)\((?P<rel>[a-z_]+)\)(?P<o>[^()\s]+)$")
+_NODE = re.compile(r"(?P<name>[^()\s]+)(?:\((?P<state>[a-z_]+)\))?")
+_EDGE = re.compile(r"(?P<s>[^()\s]+)\((?P<rel>[a-z_]+)\)(?P<o>[^()\s]+)")
 
 
 def parse_node_string(text: str) -> tuple[str, str | None]:
     """``'blue_lid_box(closed)'`` -> ``('blue_lid_box', 'closed')``."""
     if not isinstance(text, str):
         raise WireFormatError(f"node entry {text!r} must be a string like 'red_box' or 'blue_lid_box(open)'")
-    m = _NODE.match(text)
+    m = _NODE.fullmatch(text)  # not match(): '$' would accept (and drop) a trailing newline
     if not m:
         raise WireFormatError(f"node string {text!r} is not 'name' or 'name(open|closed)'")
     state = m["state"]
@@ -37,7 +37,7 @@ def parse_edge_string(text: str) -> Edge:
     """``'red_cube1(in)blue_box'`` -> ``Edge('red_cube1', 'in', 'blue_box')``."""
     if not isinstance(text, str):
         raise WireFormatError(f"edge entry {text!r} must be a string like 'red_cube1(in)blue_box'")
-    m = _EDGE.match(text)
+    m = _EDGE.fullmatch(text)
     if not m:
         raise WireFormatError(f"edge string {text!r} is not 'A(relation)B' without spaces")
     return Edge(m["s"], m["rel"], m["o"])

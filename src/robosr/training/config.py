@@ -15,6 +15,7 @@ non-divisible combination is an error rather than a silent change.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import types
 import typing
@@ -22,8 +23,6 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
-
-import yaml
 
 from robosr.errors import ConfigError
 
@@ -188,6 +187,14 @@ _SECTIONS: dict[str, type] = {"model": ModelSpec, "data": DataSpec, "train": Tra
                               "grpo": GrpoSpec, "reward": RewardSpec}
 
 
+def _short(value: Any) -> str:
+    """A value for an error message: scalars as written, containers by type (a repr can be gigabytes)."""
+    if isinstance(value, list | dict | tuple | set):
+        return f"a {type(value).__name__} of {len(value)} item(s)"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _check_value(value: Any, tp: Any, path: str) -> Any:
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
@@ -204,28 +211,30 @@ def _check_value(value: Any, tp: Any, path: str) -> Any:
         raise ConfigError(errors[0] if len(errors) == 1 else f"{path}: {value!r} matches none of {tp}")
     if origin is list:
         if not isinstance(value, list):
-            raise ConfigError(f"{path}: expected a list, got {value!r}")
+            raise ConfigError(f"{path}: expected a list, got {_short(value)}")
         (arg,) = typing.get_args(tp)
         return [_check_value(v, arg, f"{path}[{i}]") for i, v in enumerate(value)]
     if origin is dict:
         if not isinstance(value, dict):
-            raise ConfigError(f"{path}: expected a mapping, got {value!r}")
+            raise ConfigError(f"{path}: expected a mapping, got {_short(value)}")
         return dict(value)
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{path}: expected true/false, got {value!r}")
+            raise ConfigError(f"{path}: expected true/false, got {_short(value)}")
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{path}: expected an integer, got {value!r}")
+            raise ConfigError(f"{path}: expected an integer, got {_short(value)}")
         return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{path}: expected a number, got {value!r}")
+            raise ConfigError(f"{path}: expected a number, got {_short(value)}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{path}: expected a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{path}: expected a string, got {value!r}")
+            raise ConfigError(f"{path}: expected a string, got {_short(value)}")
         return value
     if isinstance(tp, type) and issubclass(tp, StrEnum):
         try:
@@ -273,12 +282,40 @@ def recipe_from_dict(doc: Any, source: str = "<recipe>") -> Recipe:
     return recipe
 
 
+# (section, field, test, what is expected): numeric ranges checked on every recipe
+_RANGES: tuple[tuple[str, str, Any, str], ...] = (
+    ("train", "epochs", lambda v: v > 0, "> 0"),
+    ("train", "max_steps", lambda v: v == -1 or v >= 1, "-1 (use epochs) or >= 1"),
+    ("train", "learning_rate", lambda v: v > 0, "> 0"),
+    ("train", "warmup_ratio", lambda v: 0.0 <= v < 1.0, "a fraction in [0, 1)"),
+    ("train", "weight_decay", lambda v: v >= 0, ">= 0"),
+    ("train", "max_grad_norm", lambda v: v > 0, "> 0"),
+    ("train", "max_length", lambda v: v >= 1, ">= 1 tokens"),
+    ("train", "logging_steps", lambda v: v >= 1, ">= 1"),
+    ("train", "save_steps", lambda v: v >= 1, ">= 1"),
+    ("train", "save_total_limit", lambda v: v is None or v >= 1, ">= 1 or null"),
+    ("train", "eval_steps", lambda v: v is None or v >= 1, ">= 1 or null"),
+    ("lora", "r", lambda v: v >= 1, ">= 1 (the LoRA rank)"),
+    ("lora", "alpha", lambda v: v > 0, "> 0"),
+    ("lora", "dropout", lambda v: 0.0 <= v < 1.0, "a fraction in [0, 1)"),
+    ("data", "max_rows", lambda v: v is None or v >= 1, ">= 1 or null"),
+    ("grpo", "num_generations", lambda v: v >= 2, ">= 2 (GRPO compares completions of one prompt)"),
+    ("grpo", "max_completion_length", lambda v: v >= 1, ">= 1 tokens"),
+    ("grpo", "temperature", lambda v: v > 0, "> 0"),
+    ("grpo", "top_p", lambda v: 0.0 < v <= 1.0, "in (0, 1]"),
+    ("grpo", "num_iterations", lambda v: v >= 1, ">= 1"),
+    ("grpo", "beta", lambda v: v >= 0, ">= 0"),
+    ("grpo", "epsilon", lambda v: v > 0, "> 0"),
+    ("grpo", "vllm_gpu_memory_utilization", lambda v: 0.0 < v <= 1.0, "in (0, 1]"),
+)
+
+
 def _validate(r: Recipe, source: str) -> None:
     t = r.train
-    if not 0.0 <= t.warmup_ratio < 1.0:
-        raise ConfigError(f"{source}:train.warmup_ratio: expected a fraction in [0, 1), got {t.warmup_ratio}")
-    if t.learning_rate <= 0:
-        raise ConfigError(f"{source}:train.learning_rate: expected > 0, got {t.learning_rate}")
+    for section, name, ok, want in _RANGES:
+        value = getattr(getattr(r, section), name)
+        if not ok(value):
+            raise ConfigError(f"{source}:{section}.{name}: expected {want}, got {value!r}")
     if r.model.dtype not in ("bfloat16", "float16", "float32"):
         raise ConfigError(f"{source}:model.dtype: expected bfloat16, float16 or float32, got {r.model.dtype!r}")
     bad = sorted(set(t.report_to) - {"tensorboard", "wandb"})
@@ -289,21 +326,17 @@ def _validate(r: Recipe, source: str) -> None:
             raise ConfigError(
                 f"{source}:train.global_batch_size={t.global_batch_size} counts completions and must be a multiple "
                 f"of grpo.num_generations={r.grpo.num_generations}")
-        if r.grpo.num_generations < 2:
-            raise ConfigError(f"{source}:grpo.num_generations: GRPO needs >= 2 completions per prompt")
         if r.grpo.vllm_mode not in ("colocate", "server"):
             raise ConfigError(f"{source}:grpo.vllm_mode: expected colocate or server, got {r.grpo.vllm_mode!r}")
 
 
 def load_recipe(path: str | Path) -> Recipe:
+    from robosr.textio import load_yaml
+
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise ConfigError(f"recipe {str(p)!r} does not exist")
-    try:
-        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML: {exc}") from None
-    return recipe_from_dict(doc, str(p))
+    return recipe_from_dict(load_yaml(p, ConfigError), str(p))
 
 
 def recipe_to_dict(r: Recipe) -> dict[str, Any]:

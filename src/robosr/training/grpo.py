@@ -85,7 +85,7 @@ def dry_run(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     notes = check_model_source(recipe)
     if recipe.adapter:
         notes.append(f"adapter: {recipe.adapter}" + ("" if Path(recipe.adapter).is_dir() else " (not built yet)"))
-    rows = parquet_columns(recipe.data.train, GRPO_COLUMNS)
+    rows = parquet_columns(recipe.data.train, GRPO_COLUMNS, recipe.data, only_type="next_action")
     plan = plan_for(recipe, world_size)
     gens = recipe.grpo.num_generations
     notes.append(f"batch: {plan.global_batch} completions = {plan.global_batch // gens} prompts x {gens} generations; {plan.per_device} per device x {plan.world_size} x "

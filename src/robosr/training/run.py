@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from robosr.errors import ConfigError, DataError
-from robosr.training.config import BatchPlan, Recipe, batch_plan, recipe_to_dict, resolve_world_size
+from robosr.training.config import BatchPlan, DataSpec, Recipe, batch_plan, recipe_to_dict, resolve_world_size
 from robosr.training.models import resolve_local
 
 REPORT_FORMAT = "robosr.train_report"
@@ -140,12 +140,21 @@ def require_loggers(recipe: Recipe) -> None:
                           f"(pip install {' '.join(missing)}, or remove it from report_to)")
 
 
-def parquet_columns(path: str, needed: Sequence[str]) -> int:
-    """Check the Parquet schema without reading the data; returns the row count."""
+def parquet_columns(path: str, needed: Sequence[str], spec: DataSpec | None = None, *,
+                    only_type: str | None = None) -> int:
+    """Check the Parquet schema and count the rows the real run would train on: those of the split and
+    task types of ``spec`` (and ``only_type``), reading only those two columns.  No rows is an error
+    here, as it is for the run."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
     import pyarrow.parquet as pq
 
     from robosr.training.data import resolve_files
 
+    want_split = spec.split if spec is not None else None
+    types = set(spec.task_types) if spec is not None and spec.task_types else set()
+    if only_type is not None:
+        types = types & {only_type} if types else {only_type}
     rows = 0
     for f in resolve_files(path):
         meta = pq.ParquetFile(f)
@@ -153,7 +162,25 @@ def parquet_columns(path: str, needed: Sequence[str]) -> int:
         missing = [c for c in needed if c not in names]
         if missing:
             raise DataError(f"{f}: missing column(s) {missing}; has {names}")
-        rows += meta.metadata.num_rows
+        if types and "task_type" not in names:
+            raise DataError(f"{f}: no task_type column to select task types {sorted(types)}")
+        cols = (["split"] if want_split and "split" in names else []) + (["task_type"] if types else [])
+        if not cols:
+            rows += meta.metadata.num_rows
+            continue
+        table = pq.read_table(f, columns=cols)
+        keep: Any = None
+        if "split" in cols:
+            keep = pc.equal(table["split"], want_split)
+        if "task_type" in cols:
+            t = pc.is_in(table["task_type"], value_set=pa.array(sorted(types), type=pa.string()))
+            keep = t if keep is None else pc.and_(keep, t)
+        rows += int(pc.sum(keep).as_py() or 0)
+    if spec is not None and spec.max_rows is not None:
+        rows = min(rows, spec.max_rows)
+    if spec is not None and rows == 0:
+        raise DataError(f"{path}: no rows left for split {want_split!r} and task types {sorted(types) or 'all'} "
+                        "(the run would find nothing to train on)")
     return rows
 
 

@@ -72,7 +72,7 @@ def dry_run(recipe: Recipe, *, world_size: int | None = None) -> TrainReport:
     args = sft_config(recipe, world_size=world_size, use_cpu=True if dry_run_cpu(recipe) else None)
     lora_config(recipe)
     notes = check_model_source(recipe)
-    rows = parquet_columns(recipe.data.train, SFT_COLUMNS)
+    rows = parquet_columns(recipe.data.train, SFT_COLUMNS, recipe.data)
     if recipe.adapter:
         notes.append(f"continues adapter: {recipe.adapter}" + ("" if Path(recipe.adapter).is_dir() else " (not built yet)"))
     if recipe.data.eval:

@@ -7,20 +7,21 @@ the task.  Suite and level come from the config number.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from robosr.errors import GsrFormatError, InstructionError, SchemaError, WireFormatError
+from robosr.errors import GsrFormatError, InstructionError, WireFormatError
 from robosr.schema.graph import Geometry, Pose
+from robosr.schema.validate import validate
 from robosr.schema.vocab import COLOURS
 from robosr.schema.wire import from_wire
 from robosr.tasks.gsr.judge import evaluator_goal, read_instruction
 from robosr.tasks.task import Task
+from robosr.textio import parse_yaml, read_text
 
 CONFIG_KEYS = {"id", "number", "name", "created", "boxes", "boxes_with_lid", "mugs", "cubes", "libero_assets",
                "scene_graph", "task_query", "suite", "level"}
@@ -72,8 +73,11 @@ def _geometry(cfg: Mapping[str, Any], path: str) -> dict[str, Geometry]:
         try:
             xyz = (float(pos["x"]), float(pos["y"]), float(pos["z"]))
             yaw = float(obj.get("rotation") or 0.0)
-        except (KeyError, TypeError, ValueError):
+        except (KeyError, TypeError, ValueError, OverflowError):
             raise GsrFormatError("position needs numeric x, y, z", path=f"{p}.position") from None
+        if not all(math.isfinite(v) for v in (*xyz, yaw)):
+            raise GsrFormatError(f"position and rotation must be finite numbers, got {xyz} and {yaw}",
+                                 path=f"{p}.position")
         return Geometry(Pose(xyz, yaw))
 
     for key, kind in (("boxes", "box"), ("boxes_with_lid", "lid_box"), ("mugs", "mug"), ("cubes", "cube")):
@@ -113,6 +117,11 @@ def parse_config(cfg: Any, path: str = "$") -> GsrConfig:
     number = cfg["number"]
     if not isinstance(number, int) or isinstance(number, bool):
         raise GsrFormatError(f"expected an integer, got {number!r}", path=f"{path}.number")
+    for key, kinds in (("id", (int, str)), ("name", (str,)), ("created", (str,))):
+        value = cfg.get(key)
+        if value is not None and (not isinstance(value, kinds) or isinstance(value, bool)):
+            want = " or ".join("an integer" if k is int else "a string" for k in kinds)
+            raise GsrFormatError(f"expected {want}, got a {type(value).__name__}", path=f"{path}.{key}")
     query = cfg["task_query"]
     if not isinstance(query, str) or not query.strip():
         raise GsrFormatError(f"expected a non-empty string, got {query!r}", path=f"{path}.task_query")
@@ -130,20 +139,11 @@ def parse_config(cfg: Any, path: str = "$") -> GsrConfig:
 
 def load_configs(path: str | Path) -> list[GsrConfig]:
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise GsrFormatError(f"file not found: {p}") from None
-    except UnicodeDecodeError as exc:
-        raise GsrFormatError(f"{p} is not UTF-8 text: {exc}") from None
-    return parse_configs_text(text, str(p))
+    return parse_configs_text(read_text(p, GsrFormatError), str(p))
 
 
 def parse_configs_text(text: str, source: str = "<string>") -> list[GsrConfig]:
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise GsrFormatError(f"{source} is not valid YAML: {exc}") from None
+    doc = parse_yaml(text, source, GsrFormatError)
     if not isinstance(doc, Mapping) or set(doc) != {"configs"} or not isinstance(doc["configs"], list):
         raise GsrFormatError(f"{source}: expected a top-level 'configs:' list and nothing else")
     configs = [parse_config(c, f"{source}: configs[{i}]") for i, c in enumerate(doc["configs"])]
@@ -170,6 +170,12 @@ def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
         graph = from_wire(cfg.nodes, cfg.edges, geometry=_geometry(cfg.raw, path))
     except WireFormatError as exc:
         raise GsrFormatError(str(exc), path=f"{path}.scene_graph") from None
+    report = validate(graph)
+    if not report.ok:
+        listed = "; ".join(str(p) for p in report.problems[:5])
+        more = f" (and {len(report.problems) - 5} more)" if len(report.problems) > 5 else ""
+        raise GsrFormatError(f"invalid scene graph of config {cfg.number}: {listed}{more}",
+                             path=f"{path}.scene_graph")
     try:
         spec = read_instruction(cfg.task_query, graph)
     except InstructionError as exc:
@@ -192,10 +198,7 @@ def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
 
 def load_gsr_tasks(path: str | Path) -> list[Task]:
     """Every config of a ``saved_configs.yaml`` as a task."""
-    try:
-        return [config_to_task(c, f"{path}: number {c.number}") for c in load_configs(path)]
-    except SchemaError:
-        raise
+    return [config_to_task(c, f"{path}: number {c.number}") for c in load_configs(path)]
 
 
 def sample_configs_path() -> Path:
