@@ -88,7 +88,9 @@ UNREADABLE = "no command could be read from the reply (expected one line 'Action
 GSR_UNREADABLE = "no piece of the reply matches GSR-bench's command forms (reference reply parser)"
 TIMED_OUT = "The action '{cmd}' timed out waiting for completion signal."
 
-_ACTION_PAYLOAD = re.compile(r"(?:^|\b)action\s*:\s*(.*)$", re.IGNORECASE)
+# An "Action:" right after a quote mark is quoted (a reply citing the refusal text "expected 'Action: END'"),
+# not the agent's own action line.
+_ACTION_PAYLOAD = re.compile(r"(?:^|\b)(?<!['\"\u2018\u201c])action\s*:\s*(.*)$", re.IGNORECASE)
 _END = re.compile(r"^[\s*`'\"]*end[\s*`'\".!]*$", re.IGNORECASE)
 
 
