@@ -21,6 +21,7 @@ import contextlib
 import io
 import json
 import os
+import signal
 import subprocess
 import sys
 import traceback
@@ -54,7 +55,9 @@ class Case:
     check: Callable[[Path, Result], str | None] | None = None  # post-check: None when fine, else the problem
     keep: tuple[str, ...] = ()  # files (relative) that must be byte-identical afterwards
     report: bool = False  # validate's problem listing stands for the error line
-    isolated: bool = False  # run in a memory- and time-capped subprocess (alias bombs)
+    isolated: bool = False  # run in a memory- and time-capped subprocess (alias bombs, long runs)
+    budget: float = 60.0  # seconds an isolated case may run
+    slow_means: str = "crash"  # what running past the budget is: a hang ("crash") or work on a bad input
 
 
 # -- running and classifying ----------------------------------------------------------------------
@@ -82,25 +85,35 @@ sys.exit(main(sys.argv[1:]))
 
 
 def run_isolated(argv: list[str], timeout: float = 60.0) -> Result:
-    env = dict(os.environ, PYTHONPATH=str(REPO / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    """Run in a fresh interpreter capped at 1.5 GB of address space; on time-out its whole process group
+    is killed (a run it started must not outlive the case)."""
+    import robosr  # the same robosr this process runs (the benchmark measures older trees too)
+
+    src = str(Path(robosr.__file__).resolve().parents[1])
+    env = dict(os.environ, PYTHONPATH=src + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    p = subprocess.Popen([sys.executable, "-c", _ISOLATED, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=env, start_new_session=True)
     try:
-        p = subprocess.run([sys.executable, "-c", _ISOLATED, *argv], capture_output=True, text=True, env=env,
-                           timeout=timeout, check=False)
+        out, err = p.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
         return Result(None, "", "", crash=f"time-out after {timeout:.0f} s")
     crash = None
     if p.returncode < 0:
         crash = f"killed by signal {-p.returncode}"
-    elif "Traceback (most recent call last)" in p.stderr:
-        crash = p.stderr.strip().splitlines()[-1].split(":")[0]
-    return Result(p.returncode, p.stdout, p.stderr, crash=crash)
+    elif "Traceback (most recent call last)" in err:
+        crash = err.strip().splitlines()[-1].split(":")[0]
+    return Result(p.returncode, out, err, crash=crash)
 
 
 def classify(case: Case, tmp: Path) -> tuple[str, str]:
     """``(category, detail)`` for one case run in the fresh folder ``tmp``."""
     argv = case.setup(tmp)
     kept = {k: (tmp / k).read_bytes() for k in case.keep}
-    res = run_isolated(argv) if case.isolated else run_inprocess(argv)
+    res = run_isolated(argv, case.budget) if case.isolated else run_inprocess(argv)
+    if res.crash is not None and res.crash.startswith("time-out") and case.slow_means != "crash":
+        return case.slow_means, f"accepted the input and was still working after {case.budget:.0f} s"
     lost = [k for k, b in kept.items() if not (tmp / k).is_file() or (tmp / k).read_bytes() != b]
     err_lines = [ln for ln in res.err.splitlines() if ln.strip()]
     if res.crash is not None or "Traceback (most recent call last)" in res.err or any(
@@ -302,6 +315,15 @@ def _pddl_written(tmp: Path, res: Result) -> str | None:
     return None if (tmp / "pddl" / "domain.pddl").is_file() else "no domain.pddl written"
 
 
+def _summary_with_string_tp(tmp: Path) -> list[str]:
+    run_inprocess(_bench(tmp))
+    p = tmp / "run" / "summary.json"
+    doc = json.loads(p.read_text(encoding="utf-8"))
+    doc["overall"]["task_progress"] = "high"
+    p.write_text(json.dumps(doc), encoding="utf-8")
+    return ["bench", "compare", str(tmp / "run")]
+
+
 def _timing_after_resume(tmp: Path) -> list[str]:
     run_inprocess(_bench(tmp))
     return _bench(tmp)
@@ -367,6 +389,11 @@ CASES: list[Case] = [
          lambda t: _gi(t, _configs_file(t, _nodes("red\0cube7"))), mentions=("number 1", "U+0000")),
     Case("gsr-import: bidi override in a node id", "gsr import",
          lambda t: _gi(t, _configs_file(t, _nodes("red_cube7\u202e"))), mentions=("number 1", "U+202E")),
+    Case("gsr-import: no configs at all", "gsr import", lambda t: _gi(t, _write(t, "e.yaml", "configs: []\n")),
+         mentions=("e.yaml", "no configs")),
+    Case("gsr-import: a bad config keeps the previous --out", "gsr import",
+         lambda t: (_write(t, "out.jsonl", "previous\n"), _gi(t, _configs_file(t, CYCLE)))[1],
+         mentions=("number 1",), keep=("out.jsonl",)),
     Case("gsr-import: the sample", "gsr import", lambda t: _gi(t, SAMPLE), expect="ok", check=_lines(9)),
     # gsr generate
     Case("gsr-generate: --per-cell 0", "gsr generate",
@@ -378,6 +405,9 @@ CASES: list[Case] = [
     Case("gsr-generate: --out under a file", "gsr generate",
          lambda t: ["gsr", "generate", "--out", str(_under_file(t, "g.yaml")), "--per-cell", "1"],
          mentions=("g.yaml",)),
+    Case("gsr-generate: --per-cell 0 keeps the previous --out", "gsr generate",
+         lambda t: (_write(t, "g.yaml", "previous\n"), ["gsr", "generate", "--out", str(t / "g.yaml"), "-n", "0"])[1],
+         mentions=("--per-cell",), keep=("g.yaml",)),
     # plan
     Case("plan: containment cycle", "plan", lambda t: ["plan", str(_configs_file(t, CYCLE))],
          mentions=("number 1", "cycle")),
@@ -400,6 +430,10 @@ CASES: list[Case] = [
          lambda t: ["pddl", "--number", "1", "--out", str(_under_file(t, "p"))], mentions=("plain_file",)),
     Case("pddl: invalid scene", "pddl", lambda t: ["pddl", str(_configs_file(t, CYCLE)), "--out", str(t / "p")],
          mentions=("number 1", "cycle")),
+    Case("pddl: an invalid scene keeps the previous export", "pddl",
+         lambda t: (_write(t, "p/domain.pddl", "(define)\n"),
+                    ["pddl", str(_configs_file(t, UNKNOWN_NODE)), "--out", str(t / "p")])[1],
+         mentions=("ghost_cube",), keep=("p/domain.pddl",)),
     Case("pddl: one config", "pddl", lambda t: ["pddl", "--number", "1", "--out", str(t / "pddl")], expect="ok",
          check=_pddl_written),
     # validate
@@ -507,6 +541,25 @@ CASES: list[Case] = [
          else "episodes.jsonl does not hold the 9 episodes after the resume"),
     Case("bench: summary after a full resume", "bench gsr", _timing_after_resume, expect="ok",
          check=_resume_timing),
+    Case("bench: --perturb-p nan", "bench gsr", lambda t: _bench(t, "--mode", "perturb", "--perturb-p", "nan"),
+         mentions=("nan",), check=_no_run_file),
+    Case("bench: --instructions key is a superscript digit", "bench gsr",
+         lambda t: _bench(t, "--instructions", str(_write(t, "i.json", json.dumps({"\u00b2": "move all"})))),
+         mentions=("i.json",)),
+    Case("bench: --instructions key of 5,000 digits", "bench gsr",
+         lambda t: _bench(t, "--instructions", str(_write(t, "i.json", json.dumps({BIG_INT: "move all"})))),
+         mentions=("i.json",)),
+    Case("bench: run.json is binary", "bench gsr",
+         lambda t: (_write(t, "run/run.json", BINARY), _bench(t))[1], mentions=("run.json",),
+         keep=("run/run.json",)),
+    Case("bench: run.json is a JSON list", "bench gsr",
+         lambda t: (_write(t, "run/run.json", "[1, 2]"), _bench(t))[1], mentions=("run.json",),
+         keep=("run/run.json",)),
+    Case("bench: episodes.jsonl is a directory", "bench gsr",
+         lambda t: ((t / "run" / "episodes.jsonl").mkdir(parents=True), _bench(t))[1], mentions=("episodes.jsonl",)),
+    Case("bench: another configuration into a finished run", "bench gsr",
+         lambda t: (run_inprocess(_bench(t)), _bench(t, "--seed", "3"))[1], mentions=("seed",),
+         keep=("run/episodes.jsonl", "run/run.json", "run/summary.json")),
     Case("bench: planner on the sample", "bench gsr", lambda t: _bench(t), expect="ok"),
     # bench compare
     Case("bench-compare: missing run", "bench compare", lambda t: ["bench", "compare", str(t / "none")],
@@ -516,9 +569,20 @@ CASES: list[Case] = [
     Case("bench-compare: deeply nested summary", "bench compare",
          lambda t: ["bench", "compare", str(_write(t, "r/summary.json", DEEP_JSON).parent)],
          mentions=("summary.json",)),
+    Case("bench-compare: summary without cells", "bench compare",
+         lambda t: ["bench", "compare", str(_write(t, "r/summary.json", json.dumps(
+             {"format": "robosr.bench.summary", "version": 1, "agent": "x", "privileged": False, "mode": "reference"}))
+             .parent)],
+         mentions=("summary.json", "cells")),
+    Case("bench-compare: summary with a string TP", "bench compare", _summary_with_string_tp,
+         mentions=("summary.json", "task_progress")),
     Case("bench-compare: --out is a directory", "bench compare",
          lambda t: (run_inprocess(_bench(t)), ["bench", "compare", str(t / "run"), "--out", str(t)])[1],
          mentions=("{tmp}", "directory")),
+    Case("bench-compare: a missing run keeps the previous --out", "bench compare",
+         lambda t: (_write(t, "table.md", "previous\n"), ["bench", "compare", str(t / "none"), "--out",
+                                                          str(t / "table.md")])[1],
+         mentions=("none",), keep=("table.md",)),
     # train (recipe checks happen before any weights; these need no GPU)
     Case("train: recipe is binary", "train", lambda t: ["train", "sft", "-c", str(_write(t, "r.yaml", BINARY)),
                                                          "--dry-run"], mentions=("r.yaml",)),
@@ -555,6 +619,20 @@ CASES: list[Case] = [
     Case("train: --data is an empty folder", "train",
          lambda t: ["train", "sft", "-c", str(_recipe(t, lambda d: None)), "--dry-run", "--data", str(t / "empty")],
          mentions=("empty",)),
+    Case("train-demo: --out is a file", "train",
+         lambda t: ["train", "demo", "--out", str(_write(t, "d", "x"))], mentions=("--out",), isolated=True, budget=30, slow_means="silent wrong"),
+    Case("train-demo: --sft-steps 0", "train", lambda t: ["train", "demo", "--out", str(t / "d"), "--sft-steps", "0"],
+         mentions=("--sft-steps",), check=lambda t, r: "made the run folder" if (t / "d").exists() else None,
+         isolated=True, budget=30, slow_means="silent wrong"),
+    Case("train-demo: --eval-per-cell 0", "train",
+         lambda t: ["train", "demo", "--out", str(t / "d"), "--eval-per-cell", "0"], mentions=("--eval-per-cell",),
+         isolated=True, budget=30, slow_means="silent wrong"),
+    Case("train-demo: --samples -5", "train",
+         lambda t: ["train", "demo", "--out", str(t / "d"), "--samples", "-5"], mentions=("--samples",),
+         isolated=True, budget=30, slow_means="silent wrong"),
+    Case("train-demo: --data missing", "train",
+         lambda t: ["train", "demo", "--out", str(t / "d"), "--data", str(t / "nodata")], mentions=("nodata",),
+         isolated=True, budget=30, slow_means="silent wrong"),
     Case("train: unknown bundled recipe", "train", lambda t: ["train", "sft", "-c", "nope", "--dry-run"],
          mentions=("nope",)),
 ]

@@ -8,6 +8,7 @@ config validates, so no damage is silently accepted as a task.
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 from typing import Any
@@ -104,10 +105,8 @@ def episodes_lines(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
 
 
 def _load(path: Path) -> None:
-    try:
+    with contextlib.suppress(RobosrError):
         load_episodes(path)
-    except RobosrError:
-        pass
 
 
 @SETTINGS

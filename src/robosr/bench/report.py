@@ -120,8 +120,44 @@ def load_summary(path: str | Path) -> dict[str, Any]:
     if doc.get("version") not in READABLE_SUMMARY_VERSIONS:
         raise VersionError(f"{p}: unsupported summary version {doc.get('version')!r}; this robosr reads "
                            f"{list(READABLE_SUMMARY_VERSIONS)}")
+    _check_summary(doc, str(p))
     doc.setdefault("profile", "robosr")
     return doc
+
+
+_FIGURES = ("task_progress", "strict_task_progress", "success_rate", "strict_success_rate")
+
+
+def _check_summary(doc: dict[str, Any], source: str) -> None:
+    """The fields the tables read, with their types: a hand-edited or truncated summary is named, not a
+    ``KeyError`` deep in the table code."""
+    for key, kind in (("agent", str), ("privileged", bool), ("mode", str), ("cells", dict), ("overall", dict)):
+        if not isinstance(doc.get(key), kind):
+            raise SchemaError(f"{source}: $.{key} is missing or not a {kind.__name__}")
+    for where, agg in [("$.overall", doc["overall"]), *((f"$.cells.{c}", v) for c, v in doc["cells"].items())]:
+        if not isinstance(agg, dict):
+            raise SchemaError(f"{source}: {where} is not an object")
+        n = agg.get("n")
+        if not isinstance(n, int) or isinstance(n, bool):
+            raise SchemaError(f"{source}: {where}.n is missing or not an integer")
+        for key in _FIGURES:
+            v = agg.get(key)
+            if v is not None and (not isinstance(v, int | float) or isinstance(v, bool)):
+                raise SchemaError(f"{source}: {where}.{key} is not a number, got {type(v).__name__}")
+        failures = agg.get("failures", {})
+        if not isinstance(failures, dict) or not all(isinstance(x, int) for x in failures.values()):
+            raise SchemaError(f"{source}: {where}.failures must map failure kinds to counts")
+    if "label" in doc and not isinstance(doc["label"], str):
+        raise SchemaError(f"{source}: $.label is not a string")
+    ep = doc.get("episodes")
+    if isinstance(ep, dict) and ep.get("unfinished"):  # incomplete_line() reads these
+        for key in ("total", "finished"):
+            if not isinstance(ep.get(key), int) or isinstance(ep.get(key), bool):
+                raise SchemaError(f"{source}: $.episodes.{key} is missing or not an integer")
+        for key in ("task_progress", "task_progress_all"):
+            v = doc["overall"].get(key, 0.0)
+            if not isinstance(v, int | float) or isinstance(v, bool):
+                raise SchemaError(f"{source}: $.overall.{key} is not a number")
 
 
 def _fmt(x: float | None) -> str:

@@ -63,8 +63,8 @@ def read_instructions(path: Path) -> dict[int, str]:
         raise SchemaError(f"{path}: expected an object mapping config numbers to instructions")
     out: dict[int, str] = {}
     for k, v in doc.items():
-        if not (isinstance(k, str) and k.strip().isdigit()):
-            raise SchemaError(f"{path}: key {k!r} is not a config number")
+        if not (isinstance(k, str) and k.strip().isascii() and k.strip().isdigit() and len(k.strip()) <= 9):
+            raise SchemaError(f"{path}: key {k[:20]!r} is not a config number (1 to 9 digits 0-9)")
         if not isinstance(v, str) or not v.strip():
             raise SchemaError(f"{path}: instruction for config {k} must be a non-empty string, got {v!r}")
         bad = unsafe_character(v, allow="\n\t")

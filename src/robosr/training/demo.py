@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from robosr.errors import ConfigError, DataError
-from robosr.fsio import atomic_write_json
+from robosr.fsio import atomic_write_json, ensure_dir
 from robosr.tasks.task import Task
 from robosr.training.config import Recipe, bundled_recipe, load_recipe
 from robosr.training.run import TrainReport, quiet_libraries
@@ -236,14 +236,29 @@ def progress_table(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def check_options(opts: DemoOptions) -> None:
+    """Refuse out-of-range options before minutes of work (and before any folder is made)."""
+    flags = {"sft_steps": "--sft-steps", "grpo_steps": "--grpo-steps", "data_samples": "--samples",
+             "train_per_cell": "--train-per-cell", "eval_per_cell": "--eval-per-cell", "eval_batch": "eval_batch",
+             "max_new_tokens": "max_new_tokens"}
+    for name, flag in flags.items():
+        value = getattr(opts, name)
+        if value is not None and value < 1:
+            raise ConfigError(f"train demo: {flag} must be >= 1, got {value}")
+    if opts.data_dir is not None and not opts.data_dir.is_dir():
+        raise ConfigError(f"train demo: --data {opts.data_dir} is not a folder of data-engine output")
+    if opts.out.exists() and not opts.out.is_dir():
+        raise ConfigError(f"train demo: --out {opts.out} exists and is not a folder")
+
+
 def run_demo(opts: DemoOptions, log: Log = print) -> dict[str, Any]:
     """Run the miniature end to end; writes ``demo.json`` (and each stage's files) under ``opts.out``."""
+    check_options(opts)
     quiet_libraries()
     from robosr.training.grpo import run_grpo
     from robosr.training.sft import run_sft
 
-    opts = dataclasses.replace(opts, out=opts.out.resolve())  # adapters record their base by this path
-    opts.out.mkdir(parents=True, exist_ok=True)
+    opts = dataclasses.replace(opts, out=ensure_dir(opts.out).resolve())  # adapters record their base by this path
     data, notes = build_data(opts, log)
     base = build_base(opts, data, log)
     sft_recipe, grpo_for = recipes(opts, base, data)

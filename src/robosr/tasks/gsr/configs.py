@@ -198,7 +198,10 @@ def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
 
 def load_gsr_tasks(path: str | Path) -> list[Task]:
     """Every config of a ``saved_configs.yaml`` as a task."""
-    return [config_to_task(c, f"{path}: number {c.number}") for c in load_configs(path)]
+    configs = load_configs(path)
+    if not configs:
+        raise GsrFormatError(f"{path}: the 'configs:' list is empty; there are no configs to read")
+    return [config_to_task(c, f"{path}: number {c.number}") for c in configs]
 
 
 def sample_configs_path() -> Path:
