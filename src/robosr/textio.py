@@ -60,7 +60,9 @@ def read_text(path: str | Path, error: type[RobosrError] = SchemaError) -> str:
 def parse_json(text: str | bytes, source: str, error: type[RobosrError] = SchemaError) -> Any:
     """``json.loads`` whose every failure is ``error`` naming ``source``."""
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=_unique_pairs)
+    except _DuplicateKey as exc:
+        raise error(f"{source}: key {exc.args[0]!r} appears twice in one object") from None
     except json.JSONDecodeError as exc:
         raise error(f"{source} is not valid JSON: {exc}") from None
     except UnicodeDecodeError as exc:
@@ -69,6 +71,21 @@ def parse_json(text: str | bytes, source: str, error: type[RobosrError] = Schema
         raise error(f"{source} is nested too deeply to read") from None
     except ValueError as exc:  # integers beyond the digit limit
         raise error(f"{source} holds a number robosr does not read: {exc}") from None
+
+
+class _DuplicateKey(Exception):
+    pass
+
+
+def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out = dict(pairs)
+    if len(out) != len(pairs):  # json.loads keeps the last of two equal keys without a word
+        seen: set[str] = set()
+        for k, _ in pairs:
+            if k in seen:
+                raise _DuplicateKey(k)
+            seen.add(k)
+    return out
 
 
 def load_json(path: str | Path, error: type[RobosrError] = SchemaError) -> Any:
@@ -139,9 +156,23 @@ def _inspect(root: yaml.Node, source: str, error: type[RobosrError]) -> None:
         if isinstance(node, yaml.ScalarNode) and node.tag == _INT_TAG and len(node.value) > INT_DIGITS:
             raise error(f"{source}: {path} (line {node.start_mark.line + 1}) is an integer of {len(node.value):,} "
                         f"digits; at most {INT_DIGITS:,} are read")
+        if isinstance(node, yaml.MappingNode):
+            _unique_keys(node, path, source, error)
         active.add(key)
         stack.append((node, path, depth, True))
         stack.extend((c, path + step, depth + 1, False) for c, step in reversed(_children(node)))
+
+
+def _unique_keys(node: yaml.MappingNode, path: str, source: str, error: type[RobosrError]) -> None:
+    """YAML keeps the last of two equal keys without a word: a typo'd copy silently wins."""
+    lines: dict[tuple[str, str], int] = {}
+    for k, _ in node.value:
+        if not isinstance(k, yaml.ScalarNode):
+            continue
+        line = k.start_mark.line + 1
+        first = lines.setdefault((k.tag, k.value), line)
+        if first != line:
+            raise error(f"{source}: {path}: key {k.value!r} appears twice (lines {first} and {line})")
 
 
 def unsafe_character(text: str, *, allow: str = "") -> str | None:

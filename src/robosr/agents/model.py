@@ -30,6 +30,7 @@ from robosr.agents.base import AGENTS, AgentConfig, Observation
 from robosr.errors import ConfigError
 from robosr.prompts import END, Message, robosr_action_answer, robosr_planning_messages
 from robosr.schema.graph import SceneGraph
+from robosr.textio import load_json
 from robosr.world.commands import extract_command
 
 if TYPE_CHECKING:
@@ -115,22 +116,33 @@ class _Generator:
         adapter = cfg.adapter_path
         if adapter is None and (Path(base) / "adapter_config.json").is_file():
             adapter = base
-            base = json.loads((Path(base) / "adapter_config.json").read_text())["base_model_name_or_path"]
+            doc = load_json(Path(base) / "adapter_config.json", ConfigError)
+            if not isinstance(doc, dict) or not isinstance(doc.get("base_model_name_or_path"), str):
+                raise ConfigError(f"model agent: {base}/adapter_config.json names no base_model_name_or_path")
+            base = doc["base_model_name_or_path"]
         if not Path(base).exists():
             raise ConfigError(f"model agent: base weights {base!r} do not exist (local paths only)")
+        if not cfg.gguf_file and not (Path(base) / "config.json").is_file():
+            raise ConfigError(f"model agent: {base!r} holds no config.json; model_path must be a transformers "
+                              "weights folder (or an adapter folder, or gguf_file inside it)")
         kwargs: dict[str, Any] = {"dtype": getattr(torch, cfg.dtype)}
         if cfg.gguf_file:
             kwargs["gguf_file"] = cfg.gguf_file
         tok_src = adapter if adapter and (Path(adapter) / "tokenizer_config.json").is_file() else base
         tok_kwargs = {"gguf_file": cfg.gguf_file} if cfg.gguf_file and tok_src == base else {}
-        self.tokenizer = AutoTokenizer.from_pretrained(tok_src, **tok_kwargs)
+        try:
+            self.tokenizer = AutoTokenizer.from_pretrained(tok_src, **tok_kwargs)
+            model = AutoModelForCausalLM.from_pretrained(base, **kwargs)
+            if adapter:
+                from peft import PeftModel
+
+                model = PeftModel.from_pretrained(model, adapter).merge_and_unload()
+        except (OSError, ValueError, KeyError) as exc:  # transformers' ways of saying "not loadable weights"
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:300]
+            raise ConfigError(f"model agent: cannot load {base!r}" + (f" + adapter {adapter!r}" if adapter else "")
+                              + f": {first}") from None
         ensure_pad(self.tokenizer)
         self.tokenizer.padding_side = "left"
-        model = AutoModelForCausalLM.from_pretrained(base, **kwargs)
-        if adapter:
-            from peft import PeftModel
-
-            model = PeftModel.from_pretrained(model, adapter).merge_and_unload()
         device = cfg.device
         if device == "auto":
             device = "cuda" if torch.cuda.is_available() else "cpu"
@@ -168,7 +180,6 @@ def openai_client(cfg: ModelAgentConfig) -> Any:
 
     ``chat_template_kwargs`` (vLLM's extension, e.g. ``enable_thinking: false``) go in the request
     body (``extra_body``); a thinking model's ``<think>`` block is stripped from the reply as well."""
-    import json
 
     from robosr.agents.llm import LLMConfig
 
