@@ -57,12 +57,16 @@ def read_text(path: str | Path, error: type[RobosrError] = SchemaError) -> str:
         raise error(f"{p} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
 
 
-def parse_json(text: str | bytes, source: str, error: type[RobosrError] = SchemaError) -> Any:
-    """``json.loads`` whose every failure is ``error`` naming ``source``."""
+def parse_json(text: str | bytes, source: str, error: type[RobosrError] = SchemaError, *,
+               finite: bool = False) -> Any:
+    """``json.loads`` whose every failure is ``error`` naming ``source``; ``finite`` also refuses the
+    ``NaN``/``Infinity`` literals Python's json accepts (for records whose numbers are scores and times)."""
     try:
-        return json.loads(text, object_pairs_hook=_unique_pairs)
+        return json.loads(text, object_pairs_hook=_unique_pairs, parse_constant=_refuse if finite else None)
     except _DuplicateKey as exc:
         raise error(f"{source}: key {exc.args[0]!r} appears twice in one object") from None
+    except _NonFinite as exc:
+        raise error(f"{source}: {exc.args[0]} is not a number robosr accepts here (finite numbers only)") from None
     except json.JSONDecodeError as exc:
         raise error(f"{source} is not valid JSON: {exc}") from None
     except UnicodeDecodeError as exc:
@@ -75,6 +79,14 @@ def parse_json(text: str | bytes, source: str, error: type[RobosrError] = Schema
 
 class _DuplicateKey(Exception):
     pass
+
+
+class _NonFinite(Exception):
+    pass
+
+
+def _refuse(literal: str) -> Any:
+    raise _NonFinite(literal)
 
 
 def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:

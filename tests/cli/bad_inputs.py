@@ -547,6 +547,10 @@ CASES: list[Case] = [
     Case("bench: episodes.jsonl integer over 4,300 digits", "bench gsr",
          lambda t: _completed_run(t, lambda ls: [b'{"seed": ' + BIG_INT.encode() + b"}\n", *ls]),
          mentions=("episodes.jsonl:1",), keep=("run/episodes.jsonl",)),
+    Case("bench: episodes.jsonl with a NaN score", "bench gsr",
+         lambda t: _completed_run(t, lambda ls: [ls[0].replace(b'"official_progress": 1.0', b'"official_progress": NaN'),
+                                                 *ls[1:]]),
+         mentions=("episodes.jsonl:1", "NaN"), keep=("run/episodes.jsonl",)),
     Case("bench: episodes.jsonl torn last line (cut UTF-8)", "bench gsr",
          lambda t: _completed_run(t, lambda ls: [*ls[:-1], ls[-1][:40] + "\u00e9".encode()[:1]]), expect="ok",
          check=lambda t, r: None if len((t / "run" / "episodes.jsonl").read_text("utf-8").splitlines()) == 9

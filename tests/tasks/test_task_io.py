@@ -69,7 +69,7 @@ def test_file_errors_name_the_line(tmp_path: Path) -> None:
     good = json.dumps(task_to_json(SAMPLE[0]))
     path = tmp_path / "t.jsonl"
     path.write_text(f"{good}\n{{not json\n", encoding="utf-8")
-    with pytest.raises(SchemaError, match=r"t\.jsonl:2: not valid JSON"):
+    with pytest.raises(SchemaError, match=r"t\.jsonl:2:? (is )?not valid JSON"):
         load_tasks(path)
     bad = task_to_json(SAMPLE[0])
     bad["version"] = 9

@@ -120,7 +120,7 @@ def load_episodes(path: Path) -> list[EpisodeRecord]:
             continue
         where = f"{path}:{i + 1}"
         try:
-            doc = parse_json(line, where, SchemaError)
+            doc = parse_json(line, where, SchemaError, finite=True)
         except SchemaError:
             if i == len(lines) - 1:
                 atomic_write_text(path, "".join(ln.decode("utf-8") + "\n" for ln in lines[:i]))

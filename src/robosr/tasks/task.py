@@ -113,20 +113,27 @@ def save_tasks(tasks: Iterable[Task], path: str | Path) -> int:
 
 
 def iter_tasks(path: str | Path) -> Iterator[Task]:
+    """Tasks of a JSONL file; every scene graph is validated (an invalid one is an error naming its line)."""
+    from robosr.schema.validate import validate
+    from robosr.textio import os_problem, parse_json
+
     p = Path(path)
     try:
-        fh = p.open(encoding="utf-8")
+        fh = p.open("rb")
     except FileNotFoundError:
         raise SchemaError(f"task file not found: {p}") from None
+    except OSError as exc:
+        raise SchemaError(os_problem(exc, p)) from None
     with fh:
         for i, line in enumerate(fh, 1):
             if not line.strip():
                 continue
-            try:
-                doc = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise SchemaError(f"{p}:{i}: not valid JSON: {exc}") from None
-            yield task_from_json(doc, f"{p.name}:{i}")
+            task = task_from_json(parse_json(line, f"{p}:{i}", SchemaError), f"{p.name}:{i}")
+            report = validate(task.graph)
+            if not report.ok:
+                raise SchemaError(f"{p}:{i}: task {task.id!r} has an invalid scene graph: "
+                                  + "; ".join(str(q) for q in report.problems[:5]))
+            yield task
 
 
 def load_tasks(path: str | Path) -> list[Task]:
