@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli.bad_inputs import CASES, Case, classify
+from tests.cli.bad_input_cases import CASES
+from tests.cli.bad_inputs import Case, classify
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
