@@ -28,13 +28,19 @@ for _module in ("gsr_tools", "bench", "data", "train", "view", "agents", "ros", 
     _mod.register(app)
 
 
+def _one_line(message: str, limit: int = 2000) -> str:
+    """An error message as one line of bounded length (a message can quote a huge bad value)."""
+    text = " ".join(ln.strip() for ln in message.splitlines() if ln.strip())
+    return text if len(text) <= limit else f"{text[:limit]} ... ({len(text) - limit:,} more characters)"
+
+
 def main(argv: list[str] | None = None) -> int:
     from robosr.errors import RobosrError
 
     try:
         rv = app(args=argv, standalone_mode=False)
     except RobosrError as exc:
-        typer.echo("error: " + " ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip()), err=True)
+        typer.echo("error: " + _one_line(str(exc)), err=True)
         return 2
     except typer.Exit as exc:
         return int(exc.exit_code or 0)
@@ -54,8 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         # line still, so scripts parsing stderr never meet a traceback (ROBOSR_TRACEBACK=1 re-raises).
         if os.environ.get("ROBOSR_TRACEBACK"):
             raise
-        first = " ".join(str(exc).split())[:500]
-        typer.echo(f"error: internal error ({type(exc).__name__}): {first}", err=True)
+        typer.echo(f"error: internal error ({type(exc).__name__}): {_one_line(str(exc), 500)}", err=True)
         return 2
     return rv if isinstance(rv, int) else 0
 
