@@ -111,6 +111,9 @@ CASES: list[Case] = [
     Case("gsr-import: a key given twice", "gsr import",
          lambda t: _gi(t, _write(t, "dup.yaml", _sample_text_with("number", "1\n  number: 2"))),
          mentions=("dup.yaml", "number", "twice")),
+    Case("gsr-import: --out is the configs file itself", "gsr import",
+         lambda t: (cfg := _configs_file(t, lambda c: None), ["gsr", "import", str(cfg), "--out", str(cfg)])[1],
+         mentions=("cfg.yaml",), keep=("cfg.yaml",)),
     Case("gsr-import: the sample", "gsr import", lambda t: _gi(t, SAMPLE), expect="ok", check=_lines(9)),
     # gsr generate
     Case("gsr-generate: --per-cell 0", "gsr generate",
@@ -313,6 +316,10 @@ CASES: list[Case] = [
          lambda t: (_write(t, "table.md", "previous\n"), ["bench", "compare", str(t / "none"), "--out",
                                                           str(t / "table.md")])[1],
          mentions=("none",), keep=("table.md",)),
+    Case("bench-compare: --out is a run's summary.json", "bench compare",
+         lambda t: (run_inprocess(_bench(t)), ["bench", "compare", str(t / "run"), "--out",
+                                               str(t / "run" / "summary.json")])[1],
+         mentions=("summary.json",), keep=("run/summary.json",)),
     # train (recipe checks happen before any weights; these need no GPU)
     Case("train: recipe is binary", "train", lambda t: ["train", "sft", "-c", str(_write(t, "r.yaml", BINARY)),
                                                          "--dry-run"], mentions=("r.yaml",)),

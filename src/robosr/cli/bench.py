@@ -202,6 +202,13 @@ def bench_compare(
     from robosr.bench.report import compare
     from robosr.fsio import atomic_write_text
 
+    if out is not None:
+        from robosr.bench.parallel import EPISODES, RUN_FILE
+        from robosr.errors import ConfigError
+
+        inputs = {(Path(d) / name).resolve() for d in dirs for name in ("summary.json", EPISODES, RUN_FILE)}
+        if out.resolve() in inputs:
+            raise ConfigError(f"--out {out} is a file of a run being compared; write the table elsewhere")
     text = compare(dirs)
     typer.echo(text)
     if out is not None:

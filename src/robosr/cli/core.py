@@ -29,9 +29,12 @@ def gsr_import(
     out: Annotated[Path, typer.Option("--out", "-o", help="tasks JSONL to write")],
 ) -> None:
     """Read a whole saved_configs.yaml into robosr tasks (graph, instruction, cell, evaluator goal)."""
+    from robosr.errors import ConfigError
     from robosr.tasks.gsr.configs import load_gsr_tasks
     from robosr.tasks.task import save_tasks
 
+    if out.resolve() == configs.resolve():
+        raise ConfigError(f"--out {out} is the configs file being read; write the tasks elsewhere")
     tasks = load_gsr_tasks(configs)
     n = save_tasks(tasks, out)
     typer.echo(f"wrote {n} tasks to {out}")
