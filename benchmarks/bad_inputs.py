@@ -1,4 +1,4 @@
-"""Issue 10's closing-note table: run every bad-input case of ``tests/cli/bad_inputs.py`` and count outcomes.
+"""Issue 10's closing-note table: run every bad-input case of ``tests/cli/bad_input_cases.py`` and count outcomes.
 
     PYTHONPATH=src python benchmarks/bad_inputs.py [--verbose] [--group 'bench gsr']
 
@@ -15,7 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests.cli.bad_inputs import CASES, CATEGORIES, classify, counts
+from tests.cli.bad_input_cases import CASES
+from tests.cli.bad_inputs import CATEGORIES, classify, counts
 
 
 def main(argv: list[str]) -> int:
