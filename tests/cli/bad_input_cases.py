@@ -17,6 +17,7 @@ from tests.cli.bad_inputs import (
     UNKNOWN_NODE,
     UNKNOWN_RELATION,
     Case,
+    Result,
     _after_failure,
     _bench,
     _completed_run,
@@ -44,6 +45,10 @@ from tests.cli.bad_inputs import (
 
 
 # -- the table ------------------------------------------------------------------------------------------
+def _report_written(tmp: Path, res: Result) -> str | None:
+    return None if (tmp / "run" / "report.html").is_file() else "no report.html"
+
+
 def _gi(tmp: Path, configs: Path | str) -> list[str]:
     return ["gsr", "import", str(configs), "--out", str(tmp / "out.jsonl")]
 
@@ -320,6 +325,74 @@ CASES: list[Case] = [
          lambda t: (run_inprocess(_bench(t)), ["bench", "compare", str(t / "run"), "--out",
                                                str(t / "run" / "summary.json")])[1],
          mentions=("summary.json",), keep=("run/summary.json",)),
+    # gsr score / gsr step (JSONL filters)
+    Case("gsr-score: states binary", "gsr score",
+         lambda t: ["gsr", "score", str(SAMPLE), "--states", str(_write(t, "s.jsonl", BINARY))], mentions=("s.jsonl",)),
+    Case("gsr-score: states is a directory", "gsr score",
+         lambda t: ["gsr", "score", str(SAMPLE), "--states", str(t)], mentions=("{tmp}",)),
+    Case("gsr-score: states under a file", "gsr score",
+         lambda t: ["gsr", "score", str(SAMPLE), "--states", str(_under_file(t, "s.jsonl"))], mentions=("s.jsonl",)),
+    Case("gsr-score: integer over 4,300 digits", "gsr score",
+         lambda t: ["gsr", "score", str(SAMPLE), "--states",
+                    str(_write(t, "s.jsonl", '{"number": ' + BIG_INT + ', "nodes": [], "edges": []}\n'))],
+         mentions=("s.jsonl:1",)),
+    Case("gsr-score: an invalid final scene", "gsr score",
+         lambda t: ["gsr", "score", str(SAMPLE), "--states", str(_write(t, "s.jsonl", json.dumps(
+             {"number": 1, "nodes": ["table", "blue_box", "red_cube1"],
+              "edges": ["blue_box(on)table", "red_cube1(in)blue_box", "red_cube1(on)table"]}) + "\n"))],
+         mentions=("s.jsonl:1", "red_cube1")),
+    Case("gsr-score: --out is a directory", "gsr score",
+         lambda t: ["gsr", "score", str(SAMPLE), "--out", str(t), "--states", str(_write(t, "s.jsonl", json.dumps(
+             {"number": 1, "nodes": ["table"], "edges": []}) + "\n"))], mentions=("{tmp}",)),
+    Case("gsr-step: deeply nested case", "gsr step",
+         lambda t: ["gsr", "step", "--cases", str(_write(t, "c.jsonl", DEEP_JSON + "\n"))], mentions=("c.jsonl:1",)),
+    Case("gsr-step: a key given twice", "gsr step",
+         lambda t: ["gsr", "step", "--cases", str(_write(t, "c.jsonl", '{"nodes": ["table"], "edges": [], '
+                                                          '"command": "open x", "command": "close x"}\n'))],
+         mentions=("c.jsonl:1", "twice")),
+    Case("gsr-step: a cycle in the state", "gsr step",
+         lambda t: ["gsr", "step", "--cases", str(_write(t, "c.jsonl", json.dumps(
+             {"nodes": ["table", "red_box", "blue_box"], "edges": ["red_box(in)blue_box", "blue_box(in)red_box"],
+              "command": "move red_box to table"}) + "\n"))], mentions=("c.jsonl:1", "cycle")),
+    Case("gsr-step: --profile bogus", "gsr step",
+         lambda t: ["gsr", "step", "--profile", "bogus", "--cases", str(_write(t, "c.jsonl", ""))],
+         mentions=("bogus",)),
+    # view / draw / agents
+    Case("view: missing run folder", "view", lambda t: ["view", str(t / "none")], mentions=("none",)),
+    # the viewer is lenient by design: it shows what it can read and counts the lines it skipped
+    Case("view: binary episodes.jsonl", "view",
+         lambda t: (_completed_run(t, lambda ls: [ls[0], BINARY + b"\n", *ls[1:]]), ["view", str(t / "run")])[1],
+         expect="ok", check=_report_written, keep=("run/episodes.jsonl",)),
+    Case("view: deeply nested summary.json", "view",
+         lambda t: (run_inprocess(_bench(t)), _write(t, "run/summary.json", DEEP_JSON), ["view", str(t / "run")])[2],
+         expect="ok", check=_report_written, keep=("run/summary.json",)),
+    Case("view: --out is a directory", "view",
+         lambda t: (run_inprocess(_bench(t)), ["view", str(t / "run"), "--out", str(t)])[1], mentions=("{tmp}",)),
+    Case("view: a finished run", "view", lambda t: (run_inprocess(_bench(t)), ["view", str(t / "run")])[1],
+         expect="ok", check=_report_written),
+    Case("draw: binary graph", "draw", lambda t: ["draw", str(_write(t, "g.json", BINARY)), "-o", str(t / "s.svg")],
+         mentions=("g.json",)),
+    Case("draw: integer over 4,300 digits", "draw",
+         lambda t: ["draw", str(_write(t, "g.json", '{"nodes": [], "edges": [], "timestamp": ' + BIG_INT + "}")),
+                    "-o", str(t / "s.svg")], mentions=("g.json",)),
+    Case("draw: NaN position (drawn, with a warning)", "draw",
+         lambda t: ["draw", str(_write(t, "g.json", _graph_doc(geometry={"pose": {"position": [float("nan"), 0, 0]}}))),
+                    "-o", str(t / "s.svg")], expect="ok",
+         check=lambda t, r: None if "warning:" in r.err and "finite" in r.err else "no warning about the NaN"),
+    Case("draw: --configs --number 5 (no such config)", "draw",
+         lambda t: ["draw", "--configs", str(SAMPLE), "--number", "5", "-o", str(t / "s.svg")], mentions=("5",)),
+    Case("draw: --configs with an invalid scene", "draw",
+         lambda t: ["draw", "--configs", str(_configs_file(t, CYCLE)), "--number", "1", "-o", str(t / "s.svg")],
+         mentions=("number 1", "cycle")),
+    Case("draw: --out under a file", "draw",
+         lambda t: ["draw", str(_write(t, "g.json", _graph_doc())), "-o", str(_under_file(t, "s.svg"))],
+         mentions=("s.svg",)),
+    Case("draw: --out with an unknown suffix", "draw",
+         lambda t: ["draw", str(_write(t, "g.json", _graph_doc())), "-o", str(t / "s.txt")], mentions=("s.txt",)),
+    Case("draw: a valid graph", "draw", lambda t: ["draw", str(_write(t, "g.json", _graph_doc())), "-o", str(t / "s.svg")],
+         expect="ok", check=lambda t, r: None if (t / "s.svg").is_file() else "no s.svg"),
+    Case("agents: lists the agents", "agents", lambda t: ["agents"], expect="ok",
+         check=lambda t, r: None if "planner" in r.out else "planner not listed"),
     # train (recipe checks happen before any weights; these need no GPU)
     Case("train: recipe is binary", "train", lambda t: ["train", "sft", "-c", str(_write(t, "r.yaml", BINARY)),
                                                          "--dry-run"], mentions=("r.yaml",)),

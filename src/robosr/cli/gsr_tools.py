@@ -25,23 +25,14 @@ def register(app: typer.Typer) -> None:
 def _lines(path: Path, required: set[str], optional: frozenset[str] | set[str] = frozenset()) -> Iterator[tuple[str, dict[str, Any]]]:
     from robosr.errors import SchemaError
     from robosr.schema.jsonio import _check_keys
+    from robosr.textio import parse_json, read_text
 
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SchemaError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise SchemaError(f"{path}: is a directory, expected a JSONL file") from None
-    except UnicodeDecodeError as exc:
-        raise SchemaError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    text = read_text(path, SchemaError)  # a folder, a path under a file, bytes that are not UTF-8: one error
     for i, line in enumerate(text.splitlines(), 1):
         if not line.strip():
             continue
         where = f"{path}:{i}"
-        try:
-            doc = json.loads(line)
-        except (json.JSONDecodeError, RecursionError) as exc:
-            raise SchemaError(f"{where}: not valid JSON ({exc})") from None
+        doc = parse_json(line, where, SchemaError)  # also: nesting, 4,300-digit integers, keys given twice
         d = _check_keys(doc, where, required, optional)
         for key in ("nodes", "edges"):
             v = d.get(key)
@@ -57,7 +48,7 @@ def _graph(where: str, d: dict[str, Any]) -> Any:
 
     try:
         g = from_wire(d["nodes"], d["edges"])
-        validate(g)
+        validate(g).raise_if_invalid()
     except RobosrError as exc:
         raise SchemaError(f"{where}: {exc}") from None
     return g

@@ -58,5 +58,13 @@ def draw(
         typer.echo(f"wrote {write_overlay(edges=edges, **args)}")
         return
     nodes, edges = load_scene(graph, configs, number)
+    if graph is not None:  # configs are validated as they load; a lone graph is drawn even when invalid, with a warning
+        from robosr.schema.jsonio import load_any
+        from robosr.schema.validate import validate
+
+        report = validate(load_any(graph))
+        if not report.ok:
+            typer.echo(f"warning: {graph} is not a valid scene graph (drawn as written): "
+                       + "; ".join(str(p) for p in report.problems[:5]), err=True)
     path = write_picture(nodes, edges, out)
     typer.echo(f"wrote {path}")

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from robosr.errors import RobosrError, SchemaError
+from robosr.textio import load_json, parse_json
 
 CHUNK = 25  # episodes per compressed chunk: one chunk is decoded when one of its episodes is opened
 
@@ -99,9 +100,12 @@ def _row(i: int, doc: dict[str, Any]) -> dict[str, Any]:
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:
+    """The object in ``path``, or None when it is missing or unreadable (the report shows what it can)."""
+    if not path.is_file():
+        return None
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError, UnicodeDecodeError):
+        doc = load_json(path)
+    except RobosrError:
         return None
     return doc if isinstance(doc, dict) else None
 
@@ -114,13 +118,13 @@ def load_run(path: str | Path) -> Run:
         raise SchemaError(f"no episodes.jsonl in {p} (expected a folder written by 'robosr bench gsr')")
     by_task: dict[str, dict[str, Any]] = {}
     skipped = 0
-    with src.open(encoding="utf-8") as fh:
+    with src.open("rb") as fh:
         for line in fh:
             if not line.strip():
                 continue
             try:
-                doc = json.loads(line)
-            except json.JSONDecodeError:  # a torn last line of a run still being written
+                doc = parse_json(line, str(src))
+            except RobosrError:  # a torn last line of a run still being written, or a damaged one
                 skipped += 1
                 continue
             if not isinstance(doc, dict) or not str(doc.get("format", "")).startswith("robosr.episode"):
