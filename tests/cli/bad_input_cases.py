@@ -393,6 +393,12 @@ CASES: list[Case] = [
          expect="ok", check=lambda t, r: None if (t / "s.svg").is_file() else "no s.svg"),
     Case("agents: lists the agents", "agents", lambda t: ["agents"], expect="ok",
          check=lambda t, r: None if "planner" in r.out else "planner not listed"),
+    # ros: configs are read (and validated) before any connection is made
+    Case("ros-sim: binary configs", "ros",
+         lambda t: ["ros", "sim", "--configs", str(_write(t, "b.yaml", BINARY))], mentions=("b.yaml",)),
+    Case("ros-agent: containment cycle in --configs", "ros",
+         lambda t: ["ros", "agent", "--agent", "planner", "--configs", str(_configs_file(t, CYCLE)), "--out",
+                    str(t / "ros" / "episodes.jsonl")], mentions=("number 1", "cycle")),
     # train (recipe checks happen before any weights; these need no GPU)
     Case("train: recipe is binary", "train", lambda t: ["train", "sft", "-c", str(_write(t, "r.yaml", BINARY)),
                                                          "--dry-run"], mentions=("r.yaml",)),
