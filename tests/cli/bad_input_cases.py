@@ -395,10 +395,12 @@ CASES: list[Case] = [
          check=lambda t, r: None if "planner" in r.out else "planner not listed"),
     # ros: configs are read (and validated) before any connection is made
     Case("ros-sim: binary configs", "ros",
-         lambda t: ["ros", "sim", "--configs", str(_write(t, "b.yaml", BINARY))], mentions=("b.yaml",)),
+         lambda t: ["ros", "sim", "--configs", str(_write(t, "b.yaml", BINARY))], mentions=("b.yaml",),
+         isolated=True, budget=60, slow_means="silent wrong"),
     Case("ros-agent: containment cycle in --configs", "ros",
          lambda t: ["ros", "agent", "--agent", "planner", "--configs", str(_configs_file(t, CYCLE)), "--out",
-                    str(t / "ros" / "episodes.jsonl")], mentions=("number 1", "cycle")),
+                    str(t / "ros" / "episodes.jsonl")], mentions=("number 1", "cycle"),
+         isolated=True, budget=60, slow_means="silent wrong"),
     # train (recipe checks happen before any weights; these need no GPU)
     Case("train: recipe is binary", "train", lambda t: ["train", "sft", "-c", str(_write(t, "r.yaml", BINARY)),
                                                          "--dry-run"], mentions=("r.yaml",)),
