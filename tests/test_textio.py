@@ -82,3 +82,8 @@ def test_unsafe_characters() -> None:
     assert unsafe_character("a\u202eb") == "U+202E at 1"
     assert unsafe_character("a\nb") == "U+000A at 1" and unsafe_character("a\nb", allow="\n") is None
     assert unsafe_character("a\x00") == "U+0000 at 1" and unsafe_character("\u2028") == "U+2028 at 0"
+
+
+def test_byte_order_mark_is_not_content(tmp_path: Path) -> None:
+    (tmp_path / "g.json").write_bytes(b'\xef\xbb\xbf{"a": 1}')
+    assert load_json(tmp_path / "g.json") == {"a": 1}

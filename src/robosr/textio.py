@@ -52,7 +52,7 @@ def read_text(path: str | Path, error: type[RobosrError] = SchemaError) -> str:
     except OSError as exc:
         raise error(os_problem(exc, p)) from None
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # a leading byte-order mark (Windows editors) is not content
     except UnicodeDecodeError as exc:
         raise error(f"{p} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
 
