@@ -250,7 +250,8 @@ def step_from_json(doc: Any, path: str) -> StepRecord:
     return StepRecord(
         index=_typed(d, "index", int, path), nodes=_strings(d, "nodes", path), edges=_strings(d, "edges", path),
         reply=_typed(d, "reply", str, path), command=_typed(d, "command", str, path, nullable=True),
-        status=_enum(StepStatus, _V1_STATUS.get(d["status"], d["status"]), f"{path}.status"),
+        status=_enum(StepStatus, _V1_STATUS.get(d["status"], d["status"]) if isinstance(d["status"], str)
+                     else d["status"], f"{path}.status"),
         reason=None if reason is None else _enum(Reason, reason, f"{path}.reason"),
         message=_typed(d, "message", str, path), perturbation=perturbation, usage=usage, corruption=corruption,
     )
