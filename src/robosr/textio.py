@@ -108,9 +108,10 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _INT_TAG = "tag:yaml.org,2002:int"
 
 
-def parse_yaml(text: str, source: str, error: type[RobosrError] = SchemaError) -> Any:
-    """``yaml.safe_load`` with limits: depth, expanded size (alias bombs), integer length."""
-    loader = _LOADER(text)
+def parse_yaml(text: str, source: str, error: type[RobosrError] = SchemaError, *, loader_class: Any = None) -> Any:
+    """``yaml.safe_load`` with limits: depth, expanded size (alias bombs), integer length, keys given twice
+    (``loader_class``: a SafeLoader subclass with other resolvers, e.g. YAML 1.2 booleans)."""
+    loader = (loader_class or _LOADER)(text)
     try:
         node = loader.get_single_node()
         if node is None:

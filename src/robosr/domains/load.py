@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import re
 from importlib import resources
 from pathlib import Path
@@ -36,15 +35,13 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|Tr
 
 def read_document(path: str | Path) -> Any:
     """A YAML/JSON document; read errors become :class:`DomainError` naming the file."""
+    from robosr.textio import parse_json, parse_yaml, read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise DomainError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    try:
-        return json.loads(text) if p.suffix == ".json" else yaml.load(text, Loader=_Loader)
-    except (yaml.YAMLError, json.JSONDecodeError) as exc:
-        raise DomainError(f"{p}: not valid {'JSON' if p.suffix == '.json' else 'YAML'}: {exc}") from None
+    text = read_text(p, DomainError)  # a folder, a path under a file, bytes that are not UTF-8
+    if p.suffix == ".json":
+        return parse_json(text, str(p), DomainError)
+    return parse_yaml(text, str(p), DomainError, loader_class=_Loader)  # depth, alias bombs, huge ints
 
 
 def shipped_domains() -> tuple[str, ...]:
