@@ -49,6 +49,29 @@ def _report_written(tmp: Path, res: Result) -> str | None:
     return None if (tmp / "run" / "report.html").is_file() else "no report.html"
 
 
+def _perceive(tmp: Path, *, camera: Path | None = None, depth: Path | None = None,
+              masks: Path | None = None) -> list[str]:
+    """``perceive frame`` with valid files except the one given (a 4x4 camera, depth 1 m, one labelled mask)."""
+    import numpy as np
+    from PIL import Image
+
+    from robosr.perception.camera import Camera
+
+    if camera is None:
+        camera = tmp / "camera.json"
+        Camera.look_at((0.0, 1.0, 1.0), (0.0, 0.0, 0.0), width=4, height=4).save(camera)
+    if depth is None:
+        depth = tmp / "depth.npy"
+        np.save(depth, np.ones((4, 4)))
+    if masks is None:
+        masks = tmp / "masks.png"
+        Image.fromarray(np.ones((4, 4), dtype=np.uint8)).save(masks)
+        _write(tmp, "masks.json", json.dumps({"format": "robosr.masks", "version": 1, "instances": [
+            {"id": 1, "category": "cube", "colour": "red", "score": 1.0}]}))
+    return ["perceive", "frame", "--camera", str(camera), "--depth", str(depth), "--masks", str(masks),
+            "--out", str(tmp / "graph.json")]
+
+
 def _gi(tmp: Path, configs: Path | str) -> list[str]:
     return ["gsr", "import", str(configs), "--out", str(tmp / "out.jsonl")]
 
@@ -414,6 +437,17 @@ CASES: list[Case] = [
     Case("domain: a key given twice", "domain",
          lambda t: ["domain", "check", str(_write(t, "d.yaml", "format: x\nformat: y\n"))], mentions=("d.yaml", "twice")),
     Case("domain: the shipped household domain", "domain", lambda t: ["domain", "check", "household"], expect="ok"),
+    # perceive frame: camera, depth and masks files
+    Case("perceive: camera.json binary", "perceive",
+         lambda t: _perceive(t, camera=_write(t, "camera.json", BINARY)), mentions=("camera.json",)),
+    Case("perceive: camera.json is a directory", "perceive",
+         lambda t: _perceive(t, camera=(t / "cam").mkdir() or t / "cam"), mentions=("cam", "directory")),
+    Case("perceive: camera.json deeply nested", "perceive",
+         lambda t: _perceive(t, camera=_write(t, "camera.json", DEEP_JSON)), mentions=("camera.json",)),
+    Case("perceive: depth .npy is garbage", "perceive",
+         lambda t: _perceive(t, depth=_write(t, "depth.npy", BINARY)), mentions=("depth.npy",)),
+    Case("perceive: mask PNG is garbage", "perceive",
+         lambda t: _perceive(t, masks=_write(t, "masks.png", BINARY)), mentions=("masks.png",)),
     # train (recipe checks happen before any weights; these need no GPU)
     Case("train: recipe is binary", "train", lambda t: ["train", "sft", "-c", str(_write(t, "r.yaml", BINARY)),
                                                          "--dry-run"], mentions=("r.yaml",)),

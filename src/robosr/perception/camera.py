@@ -15,7 +15,6 @@ Conventions (stated once, used everywhere):
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -159,14 +158,12 @@ class Camera:
 
     @staticmethod
     def load(path: str | Path) -> Camera:
+        from robosr.textio import load_json
+
         p = Path(path)
-        try:
-            doc = json.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise CameraError(f"camera file not found: {p}") from None
-        except json.JSONDecodeError as exc:
-            raise CameraError(f"{p}: not JSON: {exc}") from None
-        return Camera.from_json(doc, str(p))
+        if not p.exists():
+            raise CameraError(f"camera file not found: {p}")
+        return Camera.from_json(load_json(p, CameraError), str(p))  # folder, bytes, depth, huge ints: one error
 
     @staticmethod
     def look_at(eye: tuple[float, float, float], target: tuple[float, float, float], *, width: int = 640,

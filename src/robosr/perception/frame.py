@@ -9,7 +9,6 @@ never names.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -78,12 +77,13 @@ def load_depth(path: str | Path, camera: Camera) -> np.ndarray:
     if not p.exists():
         raise FrameError(f"depth file not found: {p}")
     if p.suffix == ".npy":
-        d = np.load(p, allow_pickle=False)
-        return np.asarray(d, dtype=np.float64)
+        try:
+            d = np.load(p, allow_pickle=False)
+            return np.asarray(d, dtype=np.float64)
+        except (OSError, ValueError, EOFError, TypeError) as exc:  # a folder, a truncated or foreign file
+            raise FrameError(f"{p}: not a readable .npy depth array ({type(exc).__name__}: {exc})") from None
     if p.suffix == ".png":
-        from PIL import Image
-
-        raw = np.asarray(Image.open(p))
+        raw = _image(p, "depth")
         if raw.dtype not in (np.uint16, np.int32, np.uint8):
             raise FrameError(f"{p}: depth PNG must be 16-bit, got {raw.dtype}")
         return raw.astype(np.float64) * camera.depth_png_scale
@@ -101,18 +101,30 @@ def save_depth_png(path: str | Path, depth: np.ndarray, camera: Camera) -> None:
 def load_masks(path: str | Path) -> tuple[np.ndarray, dict[int, Label]]:
     """Instance ids from a PNG and labels from its ``.json`` sidecar."""
     import numpy as np
-    from PIL import Image
 
     p = Path(path)
     if not p.exists():
         raise FrameError(f"mask file not found: {p}")
-    ids = np.asarray(Image.open(p)).astype(np.int64)
+    ids = _image(p, "mask").astype(np.int64)
     if ids.ndim != 2:
         raise FrameError(f"{p}: mask PNG must be single-channel instance ids, got shape {ids.shape}")
     side = p.with_suffix(".json")
     if not side.exists():
         raise FrameError(f"{p}: no label sidecar {side.name} (instances need category, colour, score)")
-    return ids, labels_from_json(json.loads(side.read_text(encoding="utf-8")), str(side))
+    from robosr.textio import load_json
+
+    return ids, labels_from_json(load_json(side, FrameError), str(side))
+
+
+def _image(p: Path, what: str) -> np.ndarray:
+    import numpy as np
+    from PIL import Image
+
+    try:
+        with Image.open(p) as im:
+            return np.asarray(im)
+    except (OSError, ValueError) as exc:  # PIL.UnidentifiedImageError is an OSError
+        raise FrameError(f"{p}: not a readable {what} PNG ({type(exc).__name__}: {exc})") from None
 
 
 def labels_to_json(labels: Mapping[int, Label]) -> dict[str, Any]:
