@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -55,21 +54,23 @@ def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
 def read_instructions(path: Path) -> dict[int, str]:
     """``{"<config number>": "<instruction>", ...}`` -> ``{number: instruction}``."""
     from robosr.errors import SchemaError
+    from robosr.textio import load_json, unsafe_character
 
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"instructions file not found: {path}") from None
-    except json.JSONDecodeError as exc:
-        raise SchemaError(f"{path} is not valid JSON: {exc}") from None
+    if not path.exists():
+        raise SchemaError(f"instructions file not found: {path}")
+    doc = load_json(path, SchemaError)
     if not isinstance(doc, dict):
         raise SchemaError(f"{path}: expected an object mapping config numbers to instructions")
     out: dict[int, str] = {}
     for k, v in doc.items():
-        if not (isinstance(k, str) and k.strip().isdigit()):
-            raise SchemaError(f"{path}: key {k!r} is not a config number")
+        if not (isinstance(k, str) and k.strip().isascii() and k.strip().isdigit() and len(k.strip()) <= 9):
+            raise SchemaError(f"{path}: key {k[:20]!r} is not a config number (1 to 9 digits 0-9)")
         if not isinstance(v, str) or not v.strip():
             raise SchemaError(f"{path}: instruction for config {k} must be a non-empty string, got {v!r}")
+        bad = unsafe_character(v, allow="\n\t")
+        if bad is not None:
+            raise SchemaError(f"{path}: instruction for config {k} contains {bad} (a control or "
+                              "bidirectional-override character)")
         out[int(k)] = v
     return out
 
@@ -202,6 +203,13 @@ def bench_compare(
     from robosr.bench.report import compare
     from robosr.fsio import atomic_write_text
 
+    if out is not None:
+        from robosr.bench.parallel import EPISODES, RUN_FILE
+        from robosr.errors import ConfigError
+
+        inputs = {(Path(d) / name).resolve() for d in dirs for name in ("summary.json", EPISODES, RUN_FILE)}
+        if out.resolve() in inputs:
+            raise ConfigError(f"--out {out} is a file of a run being compared; write the table elsewhere")
     text = compare(dirs)
     typer.echo(text)
     if out is not None:
