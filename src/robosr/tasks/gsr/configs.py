@@ -16,7 +16,7 @@ from typing import Any
 
 from robosr.errors import GsrFormatError, InstructionError, WireFormatError
 from robosr.schema.graph import Geometry, Pose
-from robosr.schema.validate import validate
+from robosr.schema.validate import ProblemCode, validate
 from robosr.schema.vocab import COLOURS
 from robosr.schema.wire import from_wire
 from robosr.tasks.gsr.judge import evaluator_goal, read_instruction
@@ -171,9 +171,12 @@ def config_to_task(cfg: GsrConfig, path: str = "$") -> Task:
     except WireFormatError as exc:
         raise GsrFormatError(str(exc), path=f"{path}.scene_graph") from None
     report = validate(graph)
-    if not report.ok:
-        listed = "; ".join(str(p) for p in report.problems[:5])
-        more = f" (and {len(report.problems) - 5} more)" if len(report.problems) > 5 else ""
+    # a container holding more than its capacity is a state the simulator can show (it only refuses to
+    # add more): the world model handles it, so it does not stop a benchmark file from loading
+    fatal = [p for p in report.problems if p.code is not ProblemCode.OVER_CAPACITY]
+    if fatal:
+        listed = "; ".join(str(p) for p in fatal[:5])
+        more = f" (and {len(fatal) - 5} more)" if len(fatal) > 5 else ""
         raise GsrFormatError(f"invalid scene graph of config {cfg.number}: {listed}{more}",
                              path=f"{path}.scene_graph")
     try:
