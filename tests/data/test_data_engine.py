@@ -74,30 +74,94 @@ def test_held_out_families_only_in_test(tmp_path: Path) -> None:
     assert any(s != {"test"} for s in splits.values())
 
 
-def test_load_dataset_reads_the_shards(smoke: Path) -> None:
-    datasets = pytest.importorskip("datasets")
-    ds = datasets.load_dataset("parquet", data_files=str(smoke / "data" / "*.parquet"), split="train")
-    assert len(ds) == 400
-    assert ds[0]["messages"][0]["role"] == "system"
+def test_one_file_set_per_split_and_held_out_rows_marked(smoke: Path) -> None:
+    man = load_manifest(smoke)
+    assert man is not None
+    files = [f for e in man["chunks"] for f in e["files"]]
+    for f in files:
+        assert f["file"].startswith(f"data/{f['split']}-") and f["file"].endswith(".parquet")
+        rows = list(iter_rows(smoke, ["split", "heldout", "family"], split=f["split"]))
+        assert {r["split"] for r in rows} == {f["split"]}
+    assert sorted(p.name for p in (smoke / "data").iterdir()) == sorted(Path(f["file"]).name for f in files)
+    for r in iter_rows(smoke, ["split", "heldout", "family"]):
+        held = r["family"] in preset("smoke").holdout_families
+        assert r["heldout"] == ("family" if held else "none")
+        assert r["split"] == "test" or not held
 
 
 def test_deterministic_across_worker_counts(tmp_path: Path, smoke: Path) -> None:
     build(preset("smoke"), tmp_path / "w2", workers=2)
     assert _digest(tmp_path / "w2") == _digest(smoke)
+    assert _files(tmp_path / "w2") == _files(smoke)  # byte-identical shards
 
 
-def test_resume_skips_finished_shards_and_gives_the_same_data(tmp_path: Path, smoke: Path) -> None:
+def test_resume_skips_finished_chunks_and_gives_the_same_data(tmp_path: Path, smoke: Path) -> None:
     out = tmp_path / "r"
     shutil.copytree(smoke, out)
-    man = json.loads((out / "manifest.json").read_text())
-    assert len(man["shards"]) >= 2
-    last = man["shards"].pop()
-    (out / last["file"]).unlink()
+    mpath = out / ".robosr" / "manifest.json"
+    man = json.loads(mpath.read_text())
+    assert len(man["chunks"]) >= 2
+    last = man["chunks"].pop()
+    for f in last["files"]:
+        (out / f["file"]).unlink()
     man["complete"] = False
-    (out / "manifest.json").write_text(json.dumps(man))
+    mpath.write_text(json.dumps(man))
     summary = build(preset("smoke"), out)
-    assert summary.resumed_shards == len(man["shards"])
+    assert summary.resumed_chunks == len(man["chunks"]) and summary.repaired_chunks == 0
+    assert 0 < summary.rows_built < 400
     assert _digest(out) == _digest(smoke)
+    assert _files(out) == _files(smoke)
+
+
+def _files(out: Path) -> dict[str, str]:
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted((out / "data").iterdir())}
+
+
+def test_a_damaged_shard_is_rebuilt_on_resume_and_reported_by_verify(tmp_path: Path, smoke: Path) -> None:
+    out = tmp_path / "cut"
+    shutil.copytree(smoke, out)
+    man = load_manifest(out)
+    assert man is not None
+    victim = out / man["chunks"][1]["files"][0]["file"]
+    data = victim.read_bytes()
+    victim.write_bytes(data[: len(data) // 2])  # cut a listed shard in half
+    rep = verify_dataset(out)
+    damaged = [b for b in rep.bad if b.problem is Problem.SHARD_DAMAGED]
+    assert [b.sample_id for b in damaged] == [man["chunks"][1]["files"][0]["file"]]
+    assert rep.checked < 400
+    summary = build(preset("smoke"), out)
+    assert summary.repaired_chunks == 1 and summary.rows == 400
+    assert _files(out) == _files(smoke)
+    assert verify_dataset(out).ok
+
+
+def test_verify_without_a_manifest_reports_an_unreadable_shard(tmp_path: Path, smoke: Path) -> None:
+    out = tmp_path / "nomani"
+    shutil.copytree(smoke, out)
+    shutil.rmtree(out / ".robosr")
+    victim = sorted((out / "data").iterdir())[0]
+    victim.write_bytes(b"PAR1 this is not parquet \x00\xff")
+    rep = verify_dataset(out)
+    assert [b.problem for b in rep.bad] == [Problem.SHARD_DAMAGED]
+    assert "not readable Parquet" in rep.bad[0].detail
+
+
+def test_load_dataset_yields_the_three_splits(smoke: Path, tmp_path: Path) -> None:
+    datasets = pytest.importorskip("datasets")
+    pd = pytest.importorskip("pandas")
+    man = load_manifest(smoke)
+    assert man is not None
+    want: dict[str, int] = {}
+    for f in (f for e in man["chunks"] for f in e["files"]):
+        want[f["split"]] = want.get(f["split"], 0) + f["rows"]
+    ds = datasets.load_dataset(str(smoke), cache_dir=str(tmp_path / "cache"))
+    assert {k: len(v) for k, v in ds.items()} == want
+    assert set(want) == {"train", "validation", "test"}
+    assert set(ds["test"]["heldout"]) >= {"family"} and set(ds["train"]["heldout"]) == {"none"}
+    assert ds["train"][0]["messages"][0]["role"] == "system"
+    assert len(pd.read_parquet(smoke / "data")) == 400
+    card = (smoke / "README.md").read_text()
+    assert card.startswith("---\n") and "license: apache-2.0" in card and "path: data/validation-*.parquet" in card
 
 
 def test_resume_rejects_a_different_config(smoke: Path) -> None:
@@ -161,3 +225,31 @@ def test_ray_engine_matches_local(tmp_path: Path, smoke: Path) -> None:
     finally:
         ray.shutdown()
     assert _digest(tmp_path / "ray") == _digest(smoke)
+    assert _files(tmp_path / "ray") == _files(smoke)
+
+
+def test_push_uploads_card_shards_and_manifest_with_huggingface_hub(smoke: Path, monkeypatch: pytest.MonkeyPatch
+                                                                    ) -> None:
+    hub = pytest.importorskip("huggingface_hub")
+    from robosr.data.hub import UPLOAD, push
+
+    calls: list[tuple[str, dict]] = []
+
+    class FakeApi:
+        def __init__(self, token: str | None = None) -> None:
+            calls.append(("init", {"token": token}))
+
+        def create_repo(self, repo_id: str, **kw: object) -> None:
+            calls.append(("create_repo", {"repo_id": repo_id, **kw}))
+
+        def upload_folder(self, **kw: object) -> object:
+            calls.append(("upload_folder", kw))
+            return type("Info", (), {"commit_url": "https://hf.co/datasets/me/ds/commit/1"})()
+
+    monkeypatch.setattr(hub, "HfApi", FakeApi)
+    assert push(smoke, "me/ds", private=True) == "https://hf.co/datasets/me/ds/commit/1"
+    assert calls[1] == ("create_repo", {"repo_id": "me/ds", "repo_type": "dataset", "private": True, "exist_ok": True})
+    up = calls[2][1]
+    assert up["folder_path"] == str(smoke) and up["repo_type"] == "dataset" and up["allow_patterns"] == UPLOAD
+    with pytest.raises(ConfigError, match="user_or_org/name"):
+        push(smoke, "no-slash")

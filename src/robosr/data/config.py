@@ -7,6 +7,7 @@ a resumed build must have exactly the same config.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,7 +36,7 @@ class BuildConfig:
     samples_per_unit: int = 200
     holdout_families: tuple[str, ...] = ("swap_contents", "nested_containers")
     split_ratios: tuple[float, float, float] = (0.9, 0.05, 0.05)
-    shard_rows: int = 50_000
+    shard_rows: int = 20_000  # rows per chunk of units; a chunk is one shard per split (train ~90% of it)
     max_units: int = 0  # 0: 4x the expected number of units
     sampling: MixConfig = field(default_factory=MixConfig)
 
@@ -57,13 +58,21 @@ class BuildConfig:
         for t, s in self.mix:
             if t not in {x.value for x in TaskType}:
                 raise ConfigError(f"mix names unknown task type {t!r}; known: {[x.value for x in TaskType]}")
-            if s < 0:
-                raise ConfigError(f"mix share of {t!r} must be >= 0, got {s}")
+            if not math.isfinite(s) or s < 0:
+                raise ConfigError(f"mix share of {t!r} must be a finite number >= 0, got {s}")
+        if sum(s for _, s in self.mix) <= 0:
+            raise ConfigError("mix shares must sum to a positive number")
         if len({t for t, _ in self.mix}) != len(self.mix):
             raise ConfigError(f"mix names a task type twice: {[t for t, _ in self.mix]}")
         if not self.sources:
             raise ConfigError("a build needs at least one source")
-        if abs(sum(self.split_ratios) - 1.0) > 1e-6 or any(r < 0 for r in self.split_ratios):
+        for c, w in self.sources:
+            if not math.isfinite(w) or w < 0:
+                raise ConfigError(f"share of source {type(c).name!r} must be a finite number >= 0, got {w}")
+        if sum(w for _, w in self.sources) <= 0:
+            raise ConfigError("source shares must sum to a positive number")
+        if len(self.split_ratios) != 3 or not all(math.isfinite(r) and r >= 0 for r in self.split_ratios) \
+                or abs(sum(self.split_ratios) - 1.0) > 1e-6:
             raise ConfigError(f"split_ratios must be three non-negative shares summing to 1, got {self.split_ratios}")
         if self.shard_rows <= 0 or self.samples_per_unit <= 0:
             raise ConfigError("shard_rows and samples_per_unit must be positive")
@@ -133,13 +142,13 @@ def preset(name: str, *, samples: int | None = None, seed: int = 0, sources: tup
 
     srcs = sources or ((ProceduralConfig(), 1.0),)
     if name == "paper":
-        return BuildConfig(samples=samples or sum(PAPER_COUNTS.values()),
+        return BuildConfig(samples=sum(PAPER_COUNTS.values()) if samples is None else samples,
                            mix=tuple((t.value, float(n)) for t, n in PAPER_COUNTS.items()), sources=srcs, seed=seed,
                            preset="paper")
     if name == "smoke":
         mix = {TaskType.SCENE_TO_TEXT: 0.05, TaskType.TEXT_TO_SCENE: 0.05, TaskType.NEXT_ACTION: 0.35,
                TaskType.FORWARD: 0.2, TaskType.INVERSE: 0.15, TaskType.GOAL_INTERP: 0.2}
-        return BuildConfig(samples=samples or 400, mix=tuple((t.value, s) for t, s in mix.items()), sources=srcs,
+        return BuildConfig(samples=400 if samples is None else samples, mix=tuple((t.value, s) for t, s in mix.items()), sources=srcs,
                            seed=seed, preset="smoke", samples_per_unit=16, shard_rows=150,
                            holdout_families=("swap_contents", "nested_containers"))
     raise ConfigError(f"unknown preset {name!r}; expected 'paper', 'smoke' or 'ft'")

@@ -217,7 +217,7 @@ class UnitSampler:
         meta.update(scene_key=ep.scene_key, dynamics=ep.dynamics.value, view=list(self.views[vi].ops))
         self.rows.append({
             "sample_id": f"{self.tag}-{ttype.value}-{len(self.rows)}",
-            "task_type": ttype.value, "source": ep.source, "family": ep.family, "split": "",
+            "task_type": ttype.value, "source": ep.source, "family": ep.family, "split": "", "heldout": "none",
             "trajectory_id": ep.episode_id, "messages": messages, "scene_graph": self.sg_json(graph),
             "goal": self.goal_json(vi, ei), "instruction": instruction, "valid_objects": list(graph.ids),
             "reference": answer, "meta": json.dumps(meta, separators=(",", ":")), "_key": key,

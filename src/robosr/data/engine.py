@@ -1,10 +1,15 @@
-"""The build pipeline: work units -> rows -> dedup/splits/quotas -> shards, resumable.
+"""The build pipeline: work units -> rows -> dedup/splits/quotas -> per-split shards, resumable.
 
-Determinism: unit ``i`` draws everything from ``Random(f"{seed}:{i}")`` and the merge consumes
-units strictly in index order, so the dataset is byte-identical for a seed whatever the number
-of workers or the engine (local processes or Ray tasks).  Memory stays bounded: only the current
-shard's rows and the 64-bit dedup keys are held.  A manifest of finished shards (written
-atomically after each shard) lets a rerun continue after the last finished shard.
+Units are grouped into fixed chunks (``ceil(shard_rows / samples_per_unit)`` units each, so a chunk
+never depends on the worker count).  A chunk is generated, *decided* (dedup, quotas and the split of
+each unit, in strict unit order, from 64-bit keys only) and written as one shard per split.  With
+``--workers N`` each worker process generates its chunk, sends the light per-row keys to the parent,
+gets the decisions back and writes its own shards; the parent only decides and merges manifests.
+
+Determinism: unit ``i`` draws everything from ``Random(f"{seed}:{i}")`` and decisions consume units
+in index order, so the dataset is byte-identical for a seed whatever the number of workers or the
+engine.  The manifest (``.robosr/manifest.json``, written atomically after each chunk) records every
+shard's rows and sha256; a rerun checks them, rebuilds damaged chunks and continues after the last.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import random
+import resource
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -21,13 +27,14 @@ from typing import Any
 
 from robosr.data.config import BuildConfig
 from robosr.data.decompose import UnitSampler
-from robosr.data.records import Row, TaskType
-from robosr.data.shards import merge_stats, read_keys, render_card, write_shard
+from robosr.data.records import SPLITS, Row, TaskType
+from robosr.data.shards import DATA_DIR, STATE_DIR, file_damage, read_keys, write_keys, write_split_shard
 from robosr.errors import ConfigError, DataError
-from robosr.fsio import atomic_write_json, atomic_write_text
+from robosr.fsio import atomic_write_json
 
 MANIFEST_FORMAT = "robosr.dataset_manifest"
-MANIFEST_VERSION = 1
+MANIFEST_VERSION = 2
+MANIFEST = f"{STATE_DIR}/manifest.json"
 
 
 class Engine(StrEnum):
@@ -39,10 +46,13 @@ class Engine(StrEnum):
 class BuildSummary:
     out: Path
     rows: int
+    rows_built: int  # rows written by this invocation (not the resumed ones)
     units: int
     shards: int
-    seconds: float
-    resumed_shards: int
+    seconds: float  # wall time of this invocation
+    cpu_seconds: float  # this process plus its worker processes (Ray workers are not counted)
+    resumed_chunks: int
+    repaired_chunks: int
     counts: dict[str, int]
     dropped: dict[str, int]
 
@@ -51,10 +61,11 @@ class BuildSummary:
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(config_json: dict[str, Any]) -> None:
+def init_worker(config_json: dict[str, Any]) -> None:
+    if _WORKER.get("json") == config_json:
+        return
     cfg = BuildConfig.from_json(config_json)
-    _WORKER["cfg"] = cfg
-    _WORKER["sources"] = [(c.build(), w) for c, w in cfg.sources]
+    _WORKER.update(json=config_json, cfg=cfg, sources=[(c.build(), w) for c, w in cfg.sources])
 
 
 def _source_for(cfg: BuildConfig, sources: list[tuple[Any, float]], index: int) -> Any:
@@ -69,7 +80,7 @@ def _source_for(cfg: BuildConfig, sources: list[tuple[Any, float]], index: int) 
 
 
 def run_unit(index: int) -> list[Row]:
-    """All rows of work unit ``index`` (call :func:`_init_worker` first in this process)."""
+    """All rows of work unit ``index`` (call :func:`init_worker` first in this process)."""
     cfg: BuildConfig = _WORKER["cfg"]
     rng = random.Random(f"{cfg.seed}:{index}")
     src = _source_for(cfg, _WORKER["sources"], index)
@@ -89,182 +100,302 @@ def run_unit(index: int) -> list[Row]:
     return sampler.fill(quotas)
 
 
-def _local_results(config_json: dict[str, Any], start: int, stop: int, workers: int) -> Iterator[list[Row]]:
-    if workers <= 1:
-        _init_worker(config_json)
-        for i in range(start, stop):
-            yield run_unit(i)
-        return
-    import multiprocessing as mp
+@dataclass(frozen=True, slots=True)
+class UnitMeta:
+    """What the decisions need from a unit: no prompts, only keys and types."""
 
-    chunk = 64 * workers  # bounds the results buffered ahead of the merge
-    with mp.get_context("fork").Pool(workers, initializer=_init_worker, initargs=(config_json,)) as pool:
-        for lo in range(start, stop, chunk):
-            yield from pool.imap(run_unit, range(lo, min(stop, lo + chunk)), chunksize=4)
+    family: str
+    scene_key: str
+    heldout: bool
+    keys: tuple[int, ...]
+    types: tuple[str, ...]
 
 
-def _ray_results(config_json: dict[str, Any], start: int, stop: int, workers: int) -> Iterator[list[Row]]:
-    try:
-        import ray
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ConfigError("--engine ray needs the 'ray' extra (pip install 'robosr[ray]')") from exc
-
-    @ray.remote
-    def unit_task(cfg: dict[str, Any], lo: int, hi: int) -> list[list[Row]]:
-        if _WORKER.get("json") != cfg:
-            _init_worker(cfg)
-            _WORKER["json"] = cfg
-        return [run_unit(i) for i in range(lo, hi)]
-
-    if not ray.is_initialized():
-        ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
-    ref = ray.put(config_json)
-    step = 16
-    window = max(2, 2 * workers)
-    pending: list[Any] = []
-    lo = start
-    while lo < stop or pending:
-        while lo < stop and len(pending) < window:
-            pending.append(unit_task.remote(ref, lo, min(stop, lo + step)))
-            lo += step
-        yield from ray.get(pending.pop(0))
+def unit_meta(rows: list[Row], holdout: tuple[str, ...]) -> UnitMeta | None:
+    if not rows:
+        return None
+    fam = rows[0]["family"]
+    held = fam in holdout or any(r["heldout"] != "none" for r in rows)
+    key = json.loads(rows[0]["meta"])["scene_key"]
+    return UnitMeta(fam, key, held, tuple(r["_key"] for r in rows), tuple(r["task_type"] for r in rows))
 
 
-# -- the merge -------------------------------------------------------------------------------------------
-class _Merger:
-    def __init__(self, cfg: BuildConfig, out: Path, jsonl: bool) -> None:
-        self.cfg, self.out, self.jsonl = cfg, out, jsonl
+def generate_chunk(lo: int, hi: int) -> tuple[list[list[Row]], list[UnitMeta | None]]:
+    cfg: BuildConfig = _WORKER["cfg"]
+    rows = [run_unit(i) for i in range(lo, hi)]
+    return rows, [unit_meta(r, cfg.holdout_families) for r in rows]
+
+
+@dataclass(frozen=True, slots=True)
+class ChunkPlan:
+    index: int
+    lo: int
+    stop: int  # units [lo, stop) were consumed
+    final: bool
+    decisions: tuple[tuple[str, tuple[int, ...]], ...]  # per consumed unit: split, accepted row indices
+    counts: dict[str, int]
+    dropped: dict[str, int]
+    scenes: dict[str, str]
+
+
+def write_chunk(out: Path, cfg: BuildConfig, plan: ChunkPlan, unit_rows: list[list[Row]], jsonl: bool
+                ) -> dict[str, Any]:
+    """Write a decided chunk: one shard per split that has rows, and its dedup keys; its manifest entry."""
+    by_split: dict[str, list[Row]] = {s: [] for s in SPLITS}
+    keys: list[int] = []
+    for (split, idx), rows in zip(plan.decisions, unit_rows):
+        for i in idx:
+            r = rows[i]
+            r["split"] = split
+            if r["family"] in cfg.holdout_families:
+                r["heldout"] = "family"
+            by_split[split].append(r)
+            keys.append(r["_key"])
+    files = [write_split_shard(out, s, plan.index, rows, jsonl=jsonl) for s, rows in by_split.items() if rows]
+    return {"index": plan.index, "units": [plan.lo, plan.stop], "final": plan.final, "files": files,
+            "keys": write_keys(out, plan.index, keys), "counts": plan.counts, "dropped": plan.dropped,
+            "scenes": plan.scenes}
+
+
+# -- the decisions ---------------------------------------------------------------------------------------
+class Merger:
+    """Dedup keys, per-type counts and scene -> split, advanced one unit at a time in index order."""
+
+    def __init__(self, cfg: BuildConfig) -> None:
+        self.cfg = cfg
         self.targets = {t.value: n for t, n in cfg.targets().items()}
         self.counts = dict.fromkeys(self.targets, 0)
         self.keys: set[int] = set()
         self.scenes: dict[str, str] = {}
-        self.shards: list[dict[str, Any]] = []
-        self.pending: list[Row] = []
-        self.pending_scenes: dict[str, str] = {}
         self.dropped = {"duplicate": 0, "over_quota": 0, "scene_leak": 0}
 
     @property
     def done(self) -> bool:
         return all(self.counts[t] >= n for t, n in self.targets.items())
 
-    def split_of(self, family: str, key: str) -> str:
-        if family in self.cfg.holdout_families:
+    def split_of(self, key: str, heldout: bool) -> str:
+        if heldout:
             return "test"
         h = int.from_bytes(hashlib.blake2b(f"{self.cfg.seed}:split:{key}".encode(), digest_size=8).digest(), "little")
         x = h / 2**64
         tr, va, _ = self.cfg.split_ratios
         return "train" if x < tr else "validation" if x < tr + va else "test"
 
-    def add_unit(self, rows: list[Row]) -> None:
-        if not rows:
-            return
-        meta0 = json.loads(rows[0]["meta"])
-        key = meta0["scene_key"]
-        split = self.split_of(rows[0]["family"], key)
-        prev = self.scenes.get(key) or self.pending_scenes.get(key)
+    def add_unit(self, m: UnitMeta | None) -> tuple[str, tuple[int, ...]]:
+        if m is None:
+            return "train", ()
+        split = self.split_of(m.scene_key, m.heldout)
+        prev = self.scenes.get(m.scene_key)
         if prev is not None and prev != split:
-            if rows[0]["family"] in self.cfg.holdout_families:
-                self.dropped["scene_leak"] += len(rows)
-                return
+            if m.heldout:
+                self.dropped["scene_leak"] += len(m.keys)
+                return split, ()
             split = prev  # the scene already lives in that split: keep it there
-        self.pending_scenes[key] = split
-        for r in rows:
-            t = r["task_type"]
+        self.scenes[m.scene_key] = split
+        taken: list[int] = []
+        for i, (key, t) in enumerate(zip(m.keys, m.types)):
             if self.counts[t] >= self.targets[t]:
                 self.dropped["over_quota"] += 1
                 continue
-            if r["_key"] in self.keys:
+            if key in self.keys:
                 self.dropped["duplicate"] += 1
                 continue
-            self.keys.add(r["_key"])
+            self.keys.add(key)
             self.counts[t] += 1
-            r["split"] = split
-            self.pending.append(r)
+            taken.append(i)
+        return split, tuple(taken)
 
-    def flush(self, next_unit: int, complete: bool) -> None:
-        if self.pending:
-            entry = write_shard(self.out, len(self.shards), self.pending, jsonl=self.jsonl)
-            entry["next_unit"] = next_unit
-            entry["scenes"] = self.pending_scenes
-            self.shards.append(entry)
-            self.scenes.update(self.pending_scenes)
-        self.pending, self.pending_scenes = [], {}
-        self.write_manifest(next_unit, complete)
+    def plan_chunk(self, index: int, lo: int, metas: list[UnitMeta | None], last: bool) -> ChunkPlan:
+        counts0, dropped0, scenes0 = dict(self.counts), dict(self.dropped), set(self.scenes)
+        decisions = []
+        for m in metas:
+            if self.done:
+                break
+            decisions.append(self.add_unit(m))
+        return ChunkPlan(index, lo, lo + len(decisions), self.done or last, tuple(decisions),
+                         {t: n - counts0[t] for t, n in self.counts.items()},
+                         {k: n - dropped0.get(k, 0) for k, n in self.dropped.items()},
+                         {k: v for k, v in self.scenes.items() if k not in scenes0})
 
-    def write_manifest(self, next_unit: int, complete: bool) -> None:
-        atomic_write_json(self.out / "manifest.json", {
-            "format": MANIFEST_FORMAT, "version": MANIFEST_VERSION, "config": self.cfg.to_json(),
-            "shards": self.shards, "next_unit": next_unit, "complete": complete, "counts": self.counts,
-            "dropped": self.dropped,
-        }, indent=None)
-
-    def resume(self, manifest: dict[str, Any]) -> int:
-        self.shards = list(manifest["shards"])
-        for e in self.shards:
-            self.keys.update(read_keys(self.out, e))
-            self.scenes.update(e["scenes"])
-            for t, n in e["stats"]["counts"]["task_type"].items():
-                self.counts[t] += n
-        self.dropped = dict(manifest.get("dropped", self.dropped))
-        return int(self.shards[-1]["next_unit"]) if self.shards else 0
+    def restore(self, entry: dict[str, Any], keys: Any) -> None:
+        self.keys.update(keys)
+        self.scenes.update(entry["scenes"])
+        for t, n in entry["counts"].items():
+            self.counts[t] += n
+        for k, n in entry["dropped"].items():
+            self.dropped[k] = self.dropped.get(k, 0) + n
 
 
-def load_manifest(out: Path) -> dict[str, Any] | None:
-    p = out / "manifest.json"
+# -- the build -------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class BuildPlan:
+    cfg: BuildConfig
+    config_json: dict[str, Any]
+    out: Path
+    jsonl: bool
+    chunk_units: int
+    max_units: int
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.max_units // self.chunk_units)
+
+    def bounds(self, c: int) -> tuple[int, int]:
+        return c * self.chunk_units, min(self.max_units, (c + 1) * self.chunk_units)
+
+
+def build_chunk_here(bp: BuildPlan, merger: Merger, c: int) -> dict[str, Any]:
+    """Generate, decide and write chunk ``c`` in this process."""
+    init_worker(bp.config_json)
+    lo, hi = bp.bounds(c)
+    rows, metas = generate_chunk(lo, hi)
+    plan = merger.plan_chunk(c, lo, metas, c == bp.n_chunks - 1)
+    return write_chunk(bp.out, bp.cfg, plan, rows, bp.jsonl)
+
+
+def _inline(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Iterator[dict[str, Any]]:
+    for c in range(start, bp.n_chunks):
+        entry = build_chunk_here(bp, merger, c)
+        yield entry
+        if entry["final"]:
+            return
+
+
+def load_manifest(out: str | Path) -> dict[str, Any] | None:
+    """The build manifest, ``None`` if ``out`` has none; :class:`DataError` naming the file if it is bad."""
+    out = Path(out)
+    if (out / "manifest.json").is_file() and not (out / MANIFEST).exists():
+        raise DataError(f"{out} was built by an older robosr (one split column, manifest.json beside the data); "
+                        "rebuild it into a new --out directory")
+    p = out / MANIFEST
     if not p.exists():
         return None
-    doc = json.loads(p.read_text(encoding="utf-8"))
-    if not isinstance(doc, dict) or doc.get("format") != MANIFEST_FORMAT or doc.get("version") != MANIFEST_VERSION:
-        raise DataError(f"{p} is not a robosr dataset manifest (version {MANIFEST_VERSION})")
+    try:
+        doc = json.loads(p.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise DataError(f"{p}: not a readable manifest ({type(exc).__name__}: {exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != MANIFEST_FORMAT:
+        raise DataError(f"{p}: not a robosr dataset manifest (format {MANIFEST_FORMAT!r} expected)")
+    if doc.get("version") != MANIFEST_VERSION:
+        raise DataError(f"{p}: manifest version {doc.get('version')!r}; this robosr reads version {MANIFEST_VERSION}")
+    need = {"config": dict, "chunks": list, "complete": bool, "counts": dict, "dropped": dict}
+    for k, typ in need.items():
+        if not isinstance(doc.get(k), typ):
+            raise DataError(f"{p}: field {k!r} must be a {typ.__name__}, got {type(doc.get(k)).__name__}")
+    for i, e in enumerate(doc["chunks"]):
+        ok = isinstance(e, dict) and isinstance(e.get("files"), list) and isinstance(e.get("keys"), dict) and all(
+            isinstance(f, dict) and isinstance(f.get("file"), str) and isinstance(f.get("sha256"), str)
+            and isinstance(f.get("rows"), int) and isinstance(f.get("stats"), dict) for f in e["files"])
+        if not ok or not all(isinstance(e.get(k), t) for k, t in
+                             (("units", list), ("counts", dict), ("dropped", dict), ("scenes", dict))):
+            raise DataError(f"{p}: chunks[{i}] is malformed (files/keys/units/counts/dropped/scenes expected)")
     return doc
+
+
+def manifest_files(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    return [f for e in doc["chunks"] for f in e["files"]]
+
+
+def chunk_damage(out: Path, entry: dict[str, Any]) -> list[str]:
+    """What no longer matches the manifest in a chunk's shards and keys (empty: intact)."""
+    return [d for d in (file_damage(out, f) for f in [*entry["files"], entry["keys"]]) if d]
+
+
+def _prepare_out(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise DataError(f"--out {out} is a file; give a directory")
+    if out.is_dir() and not (out / MANIFEST).exists() and not (out / "manifest.json").exists() \
+            and any(out.iterdir()):
+        raise DataError(f"--out {out} is not empty and holds no robosr build; use a new or empty directory")
+    try:
+        (out / STATE_DIR).mkdir(parents=True, exist_ok=True)
+        probe = out / STATE_DIR / ".write-probe"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise DataError(f"--out {out} is not writable ({exc.strerror or exc})") from None
+
+
+def _cpu_seconds() -> float:
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _cleanup(out: Path, chunks: list[dict[str, Any]]) -> None:
+    """Remove shards and temporary files no manifest entry lists (e.g. written ahead by a killed build)."""
+    listed = {f["file"] for e in chunks for f in e["files"]} | {e["keys"]["file"] for e in chunks}
+    for folder in (out / DATA_DIR, out / STATE_DIR / "keys"):
+        for f in folder.glob("*") if folder.is_dir() else ():
+            rel = f.relative_to(out).as_posix()
+            if f.is_file() and rel not in listed and (f.suffix in (".parquet", ".keys", ".tmp")):
+                f.unlink()
 
 
 def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine | str = Engine.LOCAL,
           jsonl: bool = False, progress: Callable[[int, int], None] | None = None) -> BuildSummary:
-    """Build (or resume) the dataset of ``cfg`` under ``out``."""
+    """Build (or resume, repairing damaged chunks) the dataset of ``cfg`` under ``out``."""
+    from robosr.data.card import render_card
+    from robosr.data.shards import merge_stats
+    from robosr.data.workers import local_chunks, ray_chunks
+
     cfg.validate()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    merger = _Merger(cfg, out, jsonl)
-    start = 0
-    resumed = 0
-    manifest = load_manifest(out)
-    if manifest is not None:
-        if manifest["config"] != json.loads(json.dumps(cfg.to_json())):
-            raise ConfigError(f"{out} holds a build with a different config; use a new --out directory")
-        start = merger.resume(manifest)
-        resumed = len(merger.shards)
-        if manifest["complete"]:
-            return BuildSummary(out, sum(merger.counts.values()), start, resumed, 0.0, resumed, merger.counts,
-                                merger.dropped)
-    max_units = cfg.max_units or 4 * max(1, cfg.samples // cfg.samples_per_unit) + 64
-    engine = Engine(engine)
-    unit = start
-    runner = _ray_results if engine is Engine.RAY else _local_results
-    results = runner(cfg.to_json(), start, max_units, workers)
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
     try:
-        for rows in results:
-            if merger.done:
-                break
-            merger.add_unit(rows)
-            unit += 1
-            if len(merger.pending) >= cfg.shard_rows:
-                merger.flush(unit, False)
+        engine = Engine(engine)
+    except ValueError:
+        raise ConfigError(f"unknown engine {engine!r}; expected one of {[e.value for e in Engine]}") from None
+    out = Path(out)
+    manifest = load_manifest(out) if out.is_dir() else None
+    _prepare_out(out)
+    t0, cpu0 = time.perf_counter(), _cpu_seconds()
+    max_units = cfg.max_units or 4 * max(1, cfg.samples // cfg.samples_per_unit) + 64
+    bp = BuildPlan(cfg, cfg.to_json(), out, jsonl, max(1, -(-cfg.shard_rows // cfg.samples_per_unit)), max_units)
+    merger = Merger(cfg)
+    chunks: list[dict[str, Any]] = []
+    repaired = 0
+    if manifest is not None:
+        if manifest["config"] != json.loads(json.dumps(bp.config_json)) or manifest.get("chunk_units") != bp.chunk_units:
+            raise ConfigError(f"{out} holds a build with a different config; use a new --out directory")
+        for entry in manifest["chunks"]:
+            if chunk_damage(out, entry):
+                entry = build_chunk_here(bp, merger, int(entry["index"]))
+                repaired += 1
+            else:
+                merger.restore(entry, read_keys(out, entry["keys"]))
+            chunks.append(entry)
+    resumed = len(chunks) - repaired
+    rows_before = sum(merger.counts.values())
+
+    def write_manifest(complete: bool) -> None:
+        units = chunks[-1]["units"][1] if chunks else 0
+        atomic_write_json(out / MANIFEST, {
+            "format": MANIFEST_FORMAT, "version": MANIFEST_VERSION, "config": bp.config_json,
+            "chunk_units": bp.chunk_units, "chunks": chunks, "next_unit": units, "complete": complete,
+            "counts": merger.counts, "dropped": merger.dropped}, indent=None)
+
+    if not (chunks and chunks[-1]["final"]):
+        runner = ray_chunks if engine is Engine.RAY else local_chunks if workers > 1 else _inline
+        for entry in runner(bp, merger, len(chunks), workers):
+            chunks.append(entry)
+            write_manifest(False)
             if progress is not None:
                 progress(sum(merger.counts.values()), cfg.samples)
-    finally:
-        close = getattr(results, "close", None)
-        if close is not None:
-            close()
-    merger.flush(unit, True)
     if not merger.done:
-        short = {t: merger.targets[t] - n for t, n in merger.counts.items() if n < merger.targets[t]}
-        merger.dropped["unfilled"] = sum(short.values())
-        merger.write_manifest(unit, True)
-    secs = time.perf_counter() - t0
-    extra = {"rows": sum(merger.counts.values()), "units": unit, "shards": len(merger.shards),
-             "dropped": merger.dropped, "seconds_last_run": round(secs, 1), "workers": workers, "engine": engine.value}
-    atomic_write_text(out / "README.md", render_card(cfg.to_json(), merge_stats(merger.shards), extra))
-    return BuildSummary(out, sum(merger.counts.values()), unit, len(merger.shards), secs, resumed, merger.counts,
-                        merger.dropped)
+        merger.dropped["unfilled"] = sum(max(0, merger.targets[t] - n) for t, n in merger.counts.items())
+    _cleanup(out, chunks)
+    write_manifest(True)
+    secs, cpu = time.perf_counter() - t0, _cpu_seconds() - cpu0
+    rows = sum(merger.counts.values())
+    files = [f for e in chunks for f in e["files"]]
+    units = int(chunks[-1]["units"][1]) if chunks else 0
+    extra = {"rows": rows, "units": units, "shards": len(files),
+             "dropped": merger.dropped, "seconds_last_run": round(secs, 1), "cpu_seconds_last_run": round(cpu, 1),
+             "workers": workers, "engine": engine.value}
+    from robosr.fsio import atomic_write_text
+
+    atomic_write_text(out / "README.md", render_card(bp.config_json, merge_stats(files), extra,
+                                                     sorted({f["split"] for f in files})))
+    return BuildSummary(out, rows, rows - rows_before, units, len(files), secs, cpu, resumed, repaired,
+                        dict(merger.counts), dict(merger.dropped))

@@ -33,9 +33,12 @@ class Dynamics(StrEnum):
 
 
 SPLITS = ("train", "validation", "test")
+# Why a row is held out (held-out rows live only in ``test``): not at all, its task family, or (set by
+# the goal decomposer) its goal construction.
+HELDOUT = ("none", "family", "construction")
 
-COLUMNS = ("sample_id", "task_type", "source", "family", "split", "trajectory_id", "messages", "scene_graph",
-           "goal", "instruction", "valid_objects", "reference", "meta")
+COLUMNS = ("sample_id", "task_type", "source", "family", "split", "heldout", "trajectory_id", "messages",
+           "scene_graph", "goal", "instruction", "valid_objects", "reference", "meta")
 
 Row = dict[str, Any]
 

@@ -1,11 +1,21 @@
-"""Parquet (and JSONL) shards, per-shard statistics and the dataset card.
+"""Parquet shards of one split each, their checksums and per-shard statistics.
 
-Shards are written whole and renamed into place, so a crash never leaves half a shard; each
-carries a sidecar of its 64-bit dedup keys so a resumed build rebuilds the dedup set cheaply.
+Layout (Hugging Face native)::
+
+    README.md                      dataset card with YAML front matter (configs -> data_files per split)
+    data/train-00000.parquet       one file set per split: train-*, validation-*, test-*
+    data/validation-00000.parquet
+    data/test-00000.parquet
+    .robosr/manifest.json          build state: config, every shard's rows and sha256, resume point
+    .robosr/keys/00000.keys        64-bit dedup keys of a chunk (resume rebuilds the dedup set from them)
+
+Shards are written whole and renamed into place, so a crash never leaves half a shard; their
+sha256 and row count in the manifest catch damage that happens afterwards.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from array import array
@@ -13,84 +23,140 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from robosr.data.records import COLUMNS, Row
+from robosr.data.records import COLUMNS, SPLITS, Row
+from robosr.errors import DataError
 from robosr.fsio import atomic_write_text
 
 BUCKET = 64  # characters per histogram bucket (length statistics)
 N_BUCKETS = 256
+STATE_DIR = ".robosr"
+DATA_DIR = "data"
 
 
-def _schema() -> Any:
+def arrow_schema() -> Any:
+    """The dataset's Arrow schema (``messages`` and ``valid_objects`` nested; JSON columns as strings)."""
     import pyarrow as pa
 
     msg = pa.struct([("role", pa.string()), ("content", pa.string())])
-    fields = [(c, pa.string()) for c in COLUMNS]
-    types = dict(fields)
+    types: dict[str, Any] = dict.fromkeys(COLUMNS, pa.string())
     types["messages"] = pa.list_(msg)
     types["valid_objects"] = pa.list_(pa.string())
     return pa.schema([(c, types[c]) for c in COLUMNS])
 
 
-def write_shard(out: Path, index: int, rows: list[Row], *, jsonl: bool) -> dict[str, Any]:
-    """Write ``rows`` as shard ``index``; returns its manifest entry (file names, rows, stats)."""
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _write_bytes_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def write_split_shard(out: Path, split: str, index: int, rows: list[Row], *, jsonl: bool) -> dict[str, Any]:
+    """Write ``rows`` (all of one split) as ``data/{split}-{index:05d}.parquet``; returns its manifest entry."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    name = f"shard-{index:05d}"
-    data = out / "data"
+    name = f"{split}-{index:05d}"
+    data = out / DATA_DIR
     data.mkdir(parents=True, exist_ok=True)
-    cols = {c: [r[c] for r in rows] for c in COLUMNS}
-    table = pa.Table.from_pydict(cols, schema=_schema())
+    table = pa.Table.from_pydict({c: [r[c] for r in rows] for c in COLUMNS}, schema=arrow_schema())
     final = data / f"{name}.parquet"
     tmp = data / f".{name}.parquet.tmp"
     pq.write_table(table, tmp, compression="zstd", row_group_size=10_000)
+    digest, size = sha256_file(tmp), tmp.stat().st_size
     os.replace(tmp, final)
-    keys = array("Q", (r["_key"] for r in rows))
-    ktmp = data / f".{name}.keys.tmp"
-    ktmp.write_bytes(keys.tobytes())
-    os.replace(ktmp, data / f"{name}.keys")
     if jsonl:
         text = "".join(json.dumps({c: r[c] for c in COLUMNS}, ensure_ascii=False) + "\n" for r in rows)
         atomic_write_text(out / "jsonl" / f"{name}.jsonl", text)
-    return {"file": f"data/{name}.parquet", "keys": f"data/{name}.keys", "rows": len(rows), "stats": shard_stats(rows)}
+    return {"split": split, "file": f"{DATA_DIR}/{name}.parquet", "rows": len(rows), "bytes": size,
+            "sha256": digest, "stats": shard_stats(rows)}
+
+
+def write_keys(out: Path, index: int, keys: list[int]) -> dict[str, Any]:
+    path = out / STATE_DIR / "keys" / f"{index:05d}.keys"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = array("Q", keys).tobytes()
+    _write_bytes_atomic(path, data)
+    return {"file": f"{STATE_DIR}/keys/{index:05d}.keys", "rows": len(keys), "sha256": hashlib.sha256(data).hexdigest()}
 
 
 def read_keys(out: Path, entry: dict[str, Any]) -> array:
     keys = array("Q")
-    keys.frombytes((out / entry["keys"]).read_bytes())
+    keys.frombytes((out / entry["file"]).read_bytes())
     return keys
 
 
+def file_damage(out: Path, entry: dict[str, Any], *, deep: bool = True) -> str | None:
+    """Why a listed file no longer matches its manifest entry (``None``: intact).
+
+    ``deep`` also hashes the content; otherwise only existence and size are checked."""
+    path = out / entry["file"]
+    if not path.is_file():
+        return f"{entry['file']} is missing"
+    size = path.stat().st_size
+    if "bytes" in entry and size != entry["bytes"]:
+        return f"{entry['file']} has {size} bytes, the manifest lists {entry['bytes']}"
+    if deep and sha256_file(path) != entry["sha256"]:
+        return f"{entry['file']} has a different sha256 than the manifest lists"
+    return None
+
+
+def parquet_rows(path: Path) -> int:
+    """Row count from the Parquet footer; :class:`DataError` naming the file if it is not readable Parquet."""
+    import pyarrow.parquet as pq
+
+    try:
+        return int(pq.ParquetFile(path).metadata.num_rows)
+    except (OSError, ValueError) as exc:  # pyarrow.ArrowInvalid is a ValueError
+        raise DataError(f"{path}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
+
+
+def _empty_stats() -> dict[str, Any]:
+    return {"counts": {"task_type": {}, "source": {}, "split": {}, "family": {}, "heldout": {}}, "lengths": {}}
+
+
+def _empty_lengths() -> dict[str, Any]:
+    return {"prompt": [0] * N_BUCKETS, "answer": [0] * N_BUCKETS, "sum": [0, 0], "max": [0, 0]}
+
+
 def shard_stats(rows: list[Row]) -> dict[str, Any]:
-    counts: dict[str, dict[str, int]] = {"task_type": {}, "source": {}, "split": {}, "family": {}}
-    lengths: dict[str, dict[str, list[int]]] = {}
+    st = _empty_stats()
+    counts: dict[str, dict[str, int]] = st["counts"]
+    lengths: dict[str, dict[str, Any]] = st["lengths"]
     for r in rows:
         for k, d in counts.items():
             d[r[k]] = d.get(r[k], 0) + 1
         msgs = r["messages"]
         p = sum(len(m["content"]) for m in msgs[:-1])
         a = len(msgs[-1]["content"])
-        per = lengths.setdefault(r["task_type"], {"prompt": [0] * N_BUCKETS, "answer": [0] * N_BUCKETS,
-                                                  "sum": [0, 0], "max": [0, 0]})
+        per = lengths.setdefault(r["task_type"], _empty_lengths())
         per["prompt"][min(p // BUCKET, N_BUCKETS - 1)] += 1
         per["answer"][min(a // BUCKET, N_BUCKETS - 1)] += 1
         per["sum"][0] += p
         per["sum"][1] += a
         per["max"][0] = max(per["max"][0], p)
         per["max"][1] = max(per["max"][1], a)
-    return {"counts": counts, "lengths": lengths}
+    return st
 
 
-def merge_stats(entries: list[dict[str, Any]]) -> dict[str, Any]:
-    total: dict[str, Any] = {"counts": {"task_type": {}, "source": {}, "split": {}, "family": {}}, "lengths": {}}
-    for e in entries:
+def merge_stats(files: list[dict[str, Any]]) -> dict[str, Any]:
+    """Sum the statistics of manifest file entries."""
+    total = _empty_stats()
+    for e in files:
         st = e["stats"]
         for k, d in st["counts"].items():
+            tgt = total["counts"].setdefault(k, {})
             for name, n in d.items():
-                total["counts"][k][name] = total["counts"][k].get(name, 0) + n
+                tgt[name] = tgt.get(name, 0) + n
         for t, per in st["lengths"].items():
-            tgt = total["lengths"].setdefault(t, {"prompt": [0] * N_BUCKETS, "answer": [0] * N_BUCKETS,
-                                                  "sum": [0, 0], "max": [0, 0]})
+            tgt = total["lengths"].setdefault(t, _empty_lengths())
             for key in ("prompt", "answer"):
                 tgt[key] = [a + b for a, b in zip(tgt[key], per[key])]
             tgt["sum"] = [a + b for a, b in zip(tgt["sum"], per["sum"])]
@@ -98,7 +164,7 @@ def merge_stats(entries: list[dict[str, Any]]) -> dict[str, Any]:
     return total
 
 
-def _pct(hist: list[int], q: float) -> int:
+def pct(hist: list[int], q: float) -> int:
     n = sum(hist)
     acc = 0
     for i, c in enumerate(hist):
@@ -108,43 +174,33 @@ def _pct(hist: list[int], q: float) -> int:
     return len(hist) * BUCKET
 
 
-def render_card(config: dict[str, Any], stats: dict[str, Any], extra: dict[str, Any]) -> str:
-    """The dataset card (README.md): counts per type/source/split/family, length statistics, the config."""
-    c = stats["counts"]
-    lines = ["# robosr data-engine dataset", "",
-             "Chat-format samples (`messages`: system/user/assistant) plus metadata columns, built by "
-             "`robosr data build`; every label produced or replayed by a transition model and re-checkable "
-             "with `robosr data verify`.", "",
-             f"Total samples: {sum(c['task_type'].values())}", ""]
-    for key, title in (("task_type", "Task type"), ("source", "Source"), ("split", "Split"), ("family", "Family")):
-        lines += [f"## Per {title.lower()}", "", f"| {title} | Samples |", "|---|---:|"]
-        lines += [f"| {k} | {v} |" for k, v in sorted(c[key].items())]
-        lines.append("")
-    lines += ["## Lengths (characters)", "",
-              "| Task type | prompt mean | prompt p50 | prompt p95 | prompt max | answer mean | answer p95 | answer max |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for t, per in sorted(stats["lengths"].items()):
-        n = max(1, sum(per["prompt"]))
-        lines.append(f"| {t} | {per['sum'][0] / n:.0f} | <={_pct(per['prompt'], 0.5)} | <={_pct(per['prompt'], 0.95)} "
-                     f"| {per['max'][0]} | {per['sum'][1] / n:.0f} | <={_pct(per['answer'], 0.95)} | {per['max'][1]} |")
-    lines += ["", "## Columns", "",
-              "`sample_id`, `task_type` (scene_to_text, text_to_scene, next_action, forward, inverse, goal_interp), "
-              "`source`, `family`, `split` (train/validation/test; held-out families only in test), `trajectory_id`, "
-              "`messages` (system/user/assistant), `scene_graph` (robosr JSON of SG_t, clean even when the prompt "
-              "shows a noisy graph), `goal` (robosr goal JSON or empty), `instruction`, `valid_objects` (node ids of "
-              "SG_t), `reference` (the assistant answer), `meta` (JSON: step, noise and view operations, scene key, "
-              "dynamics, and what verification replays: the command, the after/final scene, the recorded plan)."]
-    lines += ["", "## Build", "", "```json", json.dumps(extra, indent=2), "```", "", "## Config", "", "```json",
-              json.dumps(config, indent=2), "```", "",
-              "Load with `datasets.load_dataset(\"parquet\", data_files=\"data/*.parquet\")`; filter by `split`.", ""]
-    return "\n".join(lines)
+def split_of_file(path: Path) -> str | None:
+    head = path.name.split("-", 1)[0]
+    return head if head in SPLITS else None
 
 
-def iter_rows(out: Path, columns: list[str] | None = None) -> Iterator[dict[str, Any]]:
-    """Rows of a built dataset, shard by shard (bounded memory)."""
+def shard_files(out: Path, split: str | None = None) -> list[Path]:
+    """The Parquet shards under ``out/data`` (of one split, or all), in split then index order."""
+    if not out.is_dir():
+        raise DataError(f"{out} is not a directory; expected a dataset built by 'robosr data build'")
+    files = [f for f in (out / DATA_DIR).glob("*.parquet") if not f.name.startswith(".")]
+    order = {s: i for i, s in enumerate(SPLITS)}
+    files = [f for f in files if split is None or split_of_file(f) == split]
+    return sorted(files, key=lambda f: (order.get(split_of_file(f) or "", 9), f.name))
+
+
+def iter_rows(out: Path, columns: list[str] | None = None, *, split: str | None = None) -> Iterator[dict[str, Any]]:
+    """Rows of a built dataset, shard by shard (bounded memory); unreadable shards raise :class:`DataError`."""
     import pyarrow.parquet as pq
 
-    for f in sorted((out / "data").glob("shard-*.parquet")):
-        pf = pq.ParquetFile(f)
-        for batch in pf.iter_batches(batch_size=5_000, columns=columns):
-            yield from batch.to_pylist()
+    files = shard_files(Path(out), split)
+    if not files:
+        raise DataError(f"no Parquet shards under {Path(out) / DATA_DIR}; build one with 'robosr data build'")
+    for f in files:
+        try:
+            pf = pq.ParquetFile(f)
+            batches = pf.iter_batches(batch_size=5_000, columns=columns)
+            for batch in batches:
+                yield from batch.to_pylist()
+        except (OSError, ValueError) as exc:
+            raise DataError(f"{f}: not a readable Parquet shard ({type(exc).__name__}: {exc})") from None

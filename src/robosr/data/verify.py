@@ -18,8 +18,8 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from robosr.data.records import COLUMNS, SPLITS, Dynamics, TaskType
-from robosr.errors import RobosrError
+from robosr.data.records import COLUMNS, HELDOUT, SPLITS, Dynamics, TaskType
+from robosr.errors import DataError, RobosrError
 from robosr.prompts import END
 from robosr.prompts import data as P
 from robosr.schema.diff import diff
@@ -48,6 +48,7 @@ class Problem(StrEnum):
     PROMPT_MISMATCH = "prompt_scene_mismatch"
     DUPLICATE = "duplicate_sample"
     SPLIT_LEAK = "split_leak"
+    SHARD_DAMAGED = "shard_damaged"
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,7 +101,7 @@ class Checker:
     def check(self, row: dict[str, Any]) -> tuple[Problem, str] | None:
         try:
             return self._check(row)
-        except (RobosrError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
+        except (RobosrError, ValueError, KeyError, TypeError, AttributeError, IndexError, RecursionError) as exc:
             return Problem.SCHEMA, f"{type(exc).__name__}: {exc}"
 
     def _check(self, row: dict[str, Any]) -> tuple[Problem, str] | None:
@@ -244,14 +245,20 @@ def verify_rows(rows: Iterable[dict[str, Any]], *, sample_rate: float = 1.0) -> 
     checker = Checker()
     where: dict[str, set[str]] = {}
     for row in rows:
-        meta = json.loads(row["meta"]) if isinstance(row.get("meta"), str) else {}
+        try:
+            meta = json.loads(row["meta"]) if isinstance(row.get("meta"), str) else {}
+        except (json.JSONDecodeError, RecursionError):
+            meta = {}
+        if not isinstance(meta, dict):
+            meta = {}
         for k in (f"scene:{meta.get('scene_key')}", f"traj:{row.get('trajectory_id')}"):
             where.setdefault(k, set()).add(str(row.get("split")))
         if not _sampled(str(row.get("sample_id")), sample_rate):
             report.skipped += 1
             continue
         report.checked += 1
-        report.by_type[row["task_type"]] = report.by_type.get(row["task_type"], 0) + 1
+        t = str(row.get("task_type"))
+        report.by_type[t] = report.by_type.get(t, 0) + 1
         res = checker.check(row)
         if res is not None:
             report.bad.append(BadSample(str(row.get("sample_id")), str(row.get("task_type")), res[0], res[1]))
@@ -261,46 +268,120 @@ def verify_rows(rows: Iterable[dict[str, Any]], *, sample_rate: float = 1.0) -> 
 _SCENE_KEY = re.compile(r'"scene_key":"([0-9a-f]+)"')
 
 
-def _verify_shard(args: tuple[str, float]) -> tuple[VerifyReport, dict[str, set[str]], list[str], list[int]]:
+def _damaged(path: str, detail: str) -> BadSample:
+    return BadSample(path, "", Problem.SHARD_DAMAGED, detail)
+
+
+def _schema_problem(table: Any) -> str | None:
+    from robosr.data.shards import arrow_schema
+
+    want = arrow_schema()
+    missing = [c for c in want.names if c not in table.schema.names]
+    if missing:
+        return f"missing columns {missing}"
+    wrong = [f"{c} is {table.schema.field(c).type}, expected {want.field(c).type}" for c in want.names
+             if not table.schema.field(c).type.equals(want.field(c).type)]
+    return "; ".join(wrong) or None
+
+
+Part = tuple[VerifyReport, dict[str, set[str]], list[str], list[int]]
+
+
+def _verify_shard(args: tuple[str, float, str | None]) -> Part:
     """Check one shard; rows outside the sample are only read for the id / leak checks (light columns)."""
     import pyarrow.parquet as pq
 
     from robosr.data.records import dedup_key
 
-    path, rate = args
-    table = pq.read_table(path)
+    path, rate, split = args
+    try:
+        table = pq.read_table(path)
+    except (OSError, ValueError) as exc:  # pyarrow.ArrowInvalid is a ValueError
+        rep = VerifyReport(bad=[_damaged(path, f"not readable Parquet ({type(exc).__name__}: {exc})")])
+        return rep, {}, [], []
+    problem = _schema_problem(table)
+    if problem is not None:
+        return VerifyReport(bad=[BadSample(path, "", Problem.SCHEMA, problem)]), {}, [], []
     ids = table.column("sample_id").to_pylist()
     splits = table.column("split").to_pylist()
     trajs = table.column("trajectory_id").to_pylist()
     metas = table.column("meta").to_pylist()
     where: dict[str, set[str]] = {}
     for sp, tr, meta in zip(splits, trajs, metas):
-        m = _SCENE_KEY.search(meta)
-        where.setdefault(f"scene:{m.group(1) if m else None}", set()).add(sp)
-        where.setdefault(f"traj:{tr}", set()).add(sp)
-    picked = [i for i, sid in enumerate(ids) if _sampled(sid, rate)]
+        m = _SCENE_KEY.search(meta or "")
+        where.setdefault(f"scene:{m.group(1) if m else None}", set()).add(str(sp))
+        where.setdefault(f"traj:{tr}", set()).add(str(sp))
+    picked = [i for i, sid in enumerate(ids) if _sampled(str(sid), rate)]
     rows = table.take(picked).to_pylist() if len(picked) < len(ids) else table.to_pylist()
     report, _ = verify_rows(rows)
+    for r in rows:
+        if split is not None and r["split"] != split:
+            report.bad.append(BadSample(str(r["sample_id"]), str(r["task_type"]), Problem.SCHEMA,
+                                        f"split column {r['split']!r} in a {split} shard"))
+        elif r.get("heldout") not in HELDOUT or (r["heldout"] != "none" and r["split"] != "test"):
+            report.bad.append(BadSample(str(r["sample_id"]), str(r["task_type"]), Problem.SCHEMA,
+                                        f"heldout {r.get('heldout')!r} in split {r['split']!r}; held-out rows "
+                                        f"belong in test, values {HELDOUT}"))
     report.skipped = len(ids) - len(picked)
     keys = [dedup_key(r["messages"]) for r in rows] if rate >= 1.0 else []
-    return report, where, ids, keys
+    return report, where, [str(i) for i in ids], keys
+
+
+def _shard_jobs(out: Path, sample_rate: float) -> tuple[list[tuple[str, float, str | None]], list[BadSample]]:
+    """The shards to read and what is already known to be damaged (from the manifest's checksums)."""
+    from robosr.data.engine import load_manifest, manifest_files
+    from robosr.data.shards import file_damage, shard_files, split_of_file
+
+    man = load_manifest(out)
+    present = {f.relative_to(out).as_posix(): f for f in shard_files(out)}
+    bad: list[BadSample] = []
+    jobs = []
+    if man is None:
+        listed = sorted(present)
+    else:
+        entries = manifest_files(man)
+        listed = []
+        for e in entries:
+            damage = file_damage(out, e)
+            if damage is None and e["rows"] != _footer_rows(out / e["file"]):
+                damage = f"{e['file']} has a different row count than the manifest lists ({e['rows']})"
+            if damage:
+                bad.append(_damaged(e["file"], damage + " (rebuild with the same 'robosr data build' command)"))
+            else:
+                listed.append(e["file"])
+        known = {e["file"] for e in entries}
+        bad += [_damaged(f, "a shard the manifest does not list (load_dataset would read it)")
+                for f in sorted(present) if f not in known]
+    for rel in listed:
+        jobs.append((str(out / rel), sample_rate, split_of_file(Path(rel))))
+    return jobs, bad
+
+
+def _footer_rows(path: Path) -> int:
+    from robosr.data.shards import parquet_rows
+
+    try:
+        return parquet_rows(path)
+    except RobosrError:
+        return -1
 
 
 def verify_dataset(out: str | Path, *, sample_rate: float = 1.0, workers: int = 1) -> VerifyReport:
-    """Verify every (or a hashed ``sample_rate`` share of) sample of the dataset under ``out``."""
+    """Verify every (or a hashed ``sample_rate`` share of) sample of the dataset under ``out``.
+
+    Shards whose checksum or row count differ from the manifest are reported as damaged and not read."""
     out = Path(out)
-    files = sorted(str(f) for f in (out / "data").glob("shard-*.parquet"))
-    if not files:
-        raise RobosrError(f"no shards under {out / 'data'}; is {out} a dataset built by 'robosr data build'?")
-    jobs = [(f, sample_rate) for f in files]
-    if workers > 1:
+    jobs, damaged = _shard_jobs(out, sample_rate)
+    if not jobs and not damaged:
+        raise DataError(f"no shards under {out / 'data'}; is {out} a dataset built by 'robosr data build'?")
+    if workers > 1 and len(jobs) > 1:
         import multiprocessing as mp
 
-        with mp.get_context("fork").Pool(workers) as pool:
+        with mp.get_context("fork").Pool(min(workers, len(jobs))) as pool:
             parts = pool.map(_verify_shard, jobs, chunksize=1)
     else:
         parts = [_verify_shard(j) for j in jobs]
-    total = VerifyReport()
+    total = VerifyReport(bad=damaged)
     where: dict[str, set[str]] = {}
     ids: set[str] = set()
     keys: set[int] = set()

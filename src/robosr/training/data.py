@@ -31,8 +31,8 @@ from robosr.world.model import World
 if TYPE_CHECKING:
     from datasets import Dataset
 
-ROW_COLUMNS = ("sample_id", "task_type", "source", "family", "split", "trajectory_id", "messages", "scene_graph",
-               "goal", "instruction", "valid_objects", "reference", "meta")
+ROW_COLUMNS = ("sample_id", "task_type", "source", "family", "split", "heldout", "trajectory_id", "messages",
+               "scene_graph", "goal", "instruction", "valid_objects", "reference", "meta")
 SFT_COLUMNS = ("messages",)
 GRPO_COLUMNS = ("messages", "scene_graph", "goal", "valid_objects", "task_type")
 REWARD_COLUMNS = ("scene_graph", "goal", "valid_objects")
@@ -58,7 +58,7 @@ def trajectory_rows(tasks: Iterable[Task], *, split: str = "train", source: str 
                         {"role": "assistant", "content": answer}]
             rows.append({
                 "sample_id": f"{task.id}/t{t}", "task_type": "next_action", "source": source,
-                "family": task.family or task.suite, "split": split, "trajectory_id": task.id,
+                "family": task.family or task.suite, "split": split, "heldout": "none", "trajectory_id": task.id,
                 "messages": messages, "scene_graph": graph_dumps(graph), "goal": goal_json,
                 "instruction": task.instruction, "valid_objects": [n.id for n in graph.nodes],
                 "reference": answer, "meta": json.dumps({"step": t, "plan_length": result.length}),
@@ -86,13 +86,20 @@ def write_rows(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
     return p
 
 
-def resolve_files(spec_path: str) -> list[str]:
-    """A Parquet file, a directory (all ``*.parquet`` below it) or a glob."""
+def resolve_files(spec_path: str, split: str | None = None) -> list[str]:
+    """A Parquet file, a directory (all ``*.parquet`` below it) or a glob.
+
+    A data-engine build (``data/{split}-*.parquet``) given with ``split`` yields only that split's files."""
     p = Path(spec_path)
     if p.is_file():
         return [str(p)]
+    if p.is_dir() and split and (p / "data").is_dir() and any((p / "data").glob("*-[0-9]*.parquet")):
+        files = sorted(str(f) for f in (p / "data").glob(f"{split}-*.parquet"))
+        if not files:
+            raise DataError(f"data path {spec_path!r} has no {split!r} split (data/{split}-*.parquet)")
+        return files
     if p.is_dir():
-        files = sorted(str(f) for f in p.rglob("*.parquet"))
+        files = sorted(str(f) for f in p.rglob("*.parquet") if not any(x.startswith(".") for x in f.relative_to(p).parts))
     else:
         files = sorted(glob.glob(spec_path, recursive=True))
     if not files:
@@ -110,11 +117,11 @@ def load_rows(path: str, spec: DataSpec, needed: Sequence[str], *, split: str | 
     """Rows of the data-engine Parquet filtered by split and task types, columns checked."""
     from datasets import Dataset
 
-    files = resolve_files(path)
+    want_split = spec.split if split is None else split
+    files = resolve_files(path, want_split)
     ds = Dataset.from_parquet(files if len(files) > 1 else files[0])
     assert isinstance(ds, Dataset)
     _check_columns(ds.column_names, needed, path)
-    want_split = spec.split if split is None else split
     if "split" in ds.column_names and want_split:
         ds = ds.filter(lambda r: r["split"] == want_split)
     if spec.task_types:
