@@ -83,7 +83,7 @@ def register(app: typer.Typer) -> None:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
         from robosr.data.config import preset as make_preset
-        from robosr.data.engine import Engine, build
+        from robosr.data.engine import Engine, build, check_sources
         from robosr.errors import ConfigError
 
         if samples is not None and samples <= 0:
@@ -96,6 +96,7 @@ def register(app: typer.Typer) -> None:
         if mix:
             cfg = replace(cfg, mix=parse_mix(mix))
         cfg.validate()
+        check_sources(cfg)
         with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                       TimeRemainingColumn()) as bar:
             task = bar.add_task("samples", total=cfg.samples)

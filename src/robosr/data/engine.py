@@ -29,7 +29,7 @@ from robosr.data.config import BuildConfig
 from robosr.data.decompose import UnitSampler
 from robosr.data.records import SPLITS, Row, TaskType
 from robosr.data.shards import DATA_DIR, STATE_DIR, file_damage, read_keys, write_keys, write_split_shard
-from robosr.errors import ConfigError, DataError
+from robosr.errors import ConfigError, DataError, RobosrError
 from robosr.fsio import atomic_write_json
 
 MANIFEST_FORMAT = "robosr.dataset_manifest"
@@ -120,9 +120,30 @@ def unit_meta(rows: list[Row], holdout: tuple[str, ...]) -> UnitMeta | None:
     return UnitMeta(fam, key, held, tuple(r["_key"] for r in rows), tuple(r["task_type"] for r in rows))
 
 
+def check_sources(cfg: BuildConfig) -> None:
+    """Build the sources here (before any output is written): a bad path or file is one clear error."""
+    try:
+        init_worker(cfg.to_json())
+    except RobosrError:
+        raise
+    except (OSError, ValueError, TypeError, KeyError, RecursionError) as exc:
+        names = [type(c).name for c, _ in cfg.sources]
+        raise ConfigError(f"sources {names}: cannot be opened ({type(exc).__name__}: {exc})") from None
+
+
+def _unit_rows(i: int) -> list[Row]:
+    try:
+        return run_unit(i)
+    except RobosrError:
+        raise
+    except (OSError, ValueError, TypeError, KeyError, RecursionError) as exc:  # e.g. a binary file in a source
+        src = _source_for(_WORKER["cfg"], _WORKER["sources"], i)
+        raise DataError(f"work unit {i} (source {src.name!r}): {type(exc).__name__}: {exc}") from None
+
+
 def generate_chunk(lo: int, hi: int) -> tuple[list[list[Row]], list[UnitMeta | None]]:
     cfg: BuildConfig = _WORKER["cfg"]
-    rows = [run_unit(i) for i in range(lo, hi)]
+    rows = [_unit_rows(i) for i in range(lo, hi)]
     return rows, [unit_meta(r, cfg.holdout_families) for r in rows]
 
 
@@ -348,6 +369,7 @@ def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine
         raise ConfigError(f"unknown engine {engine!r}; expected one of {[e.value for e in Engine]}") from None
     out = Path(out)
     manifest = load_manifest(out) if out.is_dir() else None
+    check_sources(cfg)
     _prepare_out(out)
     t0, cpu0 = time.perf_counter(), _cpu_seconds()
     max_units = cfg.max_units or 4 * max(1, cfg.samples // cfg.samples_per_unit) + 64

@@ -66,9 +66,42 @@ def source_from_json(doc: dict[str, Any]) -> Any:
         f = fields[k]
         default = f.default if f.default is not dataclasses.MISSING else (
             f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
-        if dataclasses.is_dataclass(default) and not isinstance(default, type) and isinstance(v, dict):
-            v = type(default)(**{kk: tuple(vv) if isinstance(vv, list) else vv for kk, vv in v.items()})
-        elif isinstance(v, list):
-            v = tuple(v)
+        where = f"source {doc['name']!r} option {k!r}"
+        if dataclasses.is_dataclass(default) and not isinstance(default, type):
+            if not isinstance(v, dict):
+                raise ConfigError(f"{where}: expected an object, got {type(v).__name__}")
+            sub = {sf.name: getattr(default, sf.name) for sf in dataclasses.fields(default)}
+            unknown = sorted(set(v) - set(sub))
+            if unknown:
+                raise ConfigError(f"{where} has no field(s) {unknown}; known: {sorted(sub)}")
+            v = type(default)(**{kk: _typed(f"{where}.{kk}", vv, sub[kk]) for kk, vv in v.items()})
+        else:
+            v = _typed(where, v, default)
         kwargs[k] = v
     return cls(**kwargs)
+
+
+def _typed(where: str, v: Any, default: Any) -> Any:
+    """``v`` checked against the type of the field's default (JSON lists become tuples)."""
+    import math
+
+    if default is None:
+        return tuple(v) if isinstance(v, list) else v
+    if isinstance(default, tuple):
+        if not isinstance(v, list | tuple):
+            raise ConfigError(f"{where}: expected a list, got {type(v).__name__}")
+        elem = default[0] if default else None
+        return tuple(_typed(f"{where}[{i}]", x, elem) for i, x in enumerate(v))
+    if isinstance(default, bool):
+        ok = isinstance(v, bool)
+    elif isinstance(default, int):
+        ok = isinstance(v, int) and not isinstance(v, bool)
+    elif isinstance(default, float):
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        v = float(v) if ok else v
+    else:
+        ok = isinstance(v, type(default))
+    if not ok:
+        want = "a finite number" if isinstance(default, float) else type(default).__name__
+        raise ConfigError(f"{where}: expected {want}, got {v!r:.60}")
+    return v
