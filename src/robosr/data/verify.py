@@ -27,10 +27,11 @@ from robosr.schema.graph import SceneGraph
 from robosr.schema.jsonio import from_json_dict, loads
 from robosr.schema.text import render_compact
 from robosr.schema.wire import from_wire_doc as _from_wire_doc
+from robosr.schema.wire import to_wire
 from robosr.world.commands import extract_command, parse_command
 from robosr.world.goal_io import goal_from_json
 from robosr.world.goals import evaluate, ground
-from robosr.world.model import Outcome, World, apply_command
+from robosr.world.model import Outcome, World
 
 
 class Problem(StrEnum):
@@ -83,20 +84,104 @@ def _sampled(sample_id: str, rate: float) -> bool:
     return int.from_bytes(h, "little") / 2**64 < rate
 
 
+_CACHE_LIMIT = 4096  # per cache; rows of a shard come unit by unit, so recent scenes are the ones reused
+
+
+@dataclass(slots=True)
+class _Scene:
+    """A parsed ``scene_graph`` string and what its checks derive from it (shared by all rows showing it)."""
+
+    graph: SceneGraph
+    ids: list[str]
+    compact: str
+    world: World | None = None
+    grounded: dict[str, Any] = field(default_factory=dict)
+    plans: dict[tuple[str, Any], int | None] = field(default_factory=dict)
+
+    def get_world(self) -> World:
+        if self.world is None:
+            self.world = World(self.graph)
+        return self.world
+
+
+def _cached(cache: dict[Any, Any], key: Any, make: Any) -> Any:
+    hit = cache.get(key)
+    if hit is None:
+        if len(cache) >= _CACHE_LIMIT:
+            cache.clear()
+        hit = cache[key] = make()
+    return hit
+
+
+def _same_wire(graph: SceneGraph, doc: Any) -> bool:
+    """``graph`` has exactly the nodes and edges of the wire document ``doc`` (lossless wire form only)."""
+    if not isinstance(doc, dict) or not set(doc) <= {"nodes", "edges", "timestamp"} \
+            or not isinstance(doc.get("nodes"), list) or not isinstance(doc.get("edges"), list):
+        return False
+    nodes, edges = to_wire(graph)
+    return len(nodes) == len(doc["nodes"]) and len(edges) == len(doc["edges"]) \
+        and set(nodes) == set(doc["nodes"]) and set(edges) == set(doc["edges"])
+
+
 class Checker:
-    """Checks rows one at a time, caching plan lengths per (scene, goal, state)."""
+    """Checks rows one at a time.
+
+    Rows showing the same scene share one parsed graph and one compiled world (a shard has ~8x fewer
+    distinct scenes than rows); goals, ``meta`` graphs and plan lengths are cached the same way.  The
+    caches hold only pure functions of their key, so a cached check is the same check."""
 
     def __init__(self) -> None:
-        self._plan_len: dict[tuple[str, str, Any], int | None] = {}
+        self._plan_len: dict[tuple[str, frozenset[Any], frozenset[Any]], int | None] = {}
+        self._scenes: dict[str, _Scene] = {}
+        self._goals: dict[str, Any] = {}
+        self._wire: dict[tuple[tuple[str, ...], tuple[str, ...]], _Scene] = {}
 
-    def plan_length(self, sg: str, goal_s: str, world: World, gg: Any, state: Any) -> int | None:
+    def scene(self, text: str) -> _Scene:
+        def make() -> _Scene:
+            g = loads(text)
+            return _Scene(g, list(g.ids), render_compact(g))
+
+        out: _Scene = _cached(self._scenes, text, make)
+        return out
+
+    def goal(self, text: str) -> Any:
+        return _cached(self._goals, text, lambda: goal_from_json(json.loads(text)))
+
+    def meta_graph(self, doc: Any) -> _Scene:
+        """A ``meta`` graph (``after``/``final``), cached on its node and edge lists when in wire form."""
+        if isinstance(doc, dict) and "format" not in doc and isinstance(doc.get("nodes"), list) \
+                and isinstance(doc.get("edges"), list) and all(isinstance(x, str) for x in doc["nodes"]) \
+                and all(isinstance(x, str) for x in doc["edges"]):
+            key = (tuple(doc["nodes"]), tuple(doc["edges"]))
+            out: _Scene = _cached(self._wire, key, lambda: _Scene(from_wire_doc(doc), [], ""))
+            return out
+        return _Scene(from_wire_doc(doc), [], "")
+
+    def satisfied(self, goal_s: str, scene: _Scene) -> bool:
+        """``evaluate(goal, scene.graph).satisfied`` on the scene's cached world and grounding."""
+        w = scene.get_world()
+        gg = _cached(scene.grounded, goal_s, lambda: ground(self.goal(goal_s), w))
+        return bool(gg.evaluate(w.initial).satisfied)
+
+    def plan_length(self, scene: _Scene, goal_s: str, gg: Any, state: Any) -> int | None:
+        """Optimal plan length from ``state`` of the scene's world, cached per (scene, goal, state) and then on
+        (goal, the state's graph as node and edge sets): the state after row t's action is usually row
+        t+1's scene, compiled as another world."""
         from robosr.planning.search import plan
 
-        key = (sg, goal_s, state)
+        near = (goal_s, state)
+        if near in scene.plans:
+            return scene.plans[near]
+        world = scene.get_world()
+        g = world.to_graph(state)
+        key = (goal_s, frozenset(g.nodes), frozenset(g.edges))
         if key not in self._plan_len:
+            if len(self._plan_len) >= 4 * _CACHE_LIMIT:
+                self._plan_len.clear()
             res = plan(world, gg, state, max_expansions=50_000)
             self._plan_len[key] = res.length if res.solved else None
-        return self._plan_len[key]
+        scene.plans[near] = self._plan_len[key]
+        return scene.plans[near]
 
     def check(self, row: dict[str, Any]) -> tuple[Problem, str] | None:
         try:
@@ -117,20 +202,23 @@ class Checker:
             return Problem.SCHEMA, "reference differs from the assistant message"
         if row["split"] not in SPLITS:
             return Problem.SCHEMA, f"split {row['split']!r} not in {SPLITS}"
-        sg = loads(row["scene_graph"])
-        if list(row["valid_objects"]) != list(sg.ids):
+        scene = self.scene(row["scene_graph"])
+        sg = scene.graph
+        if list(row["valid_objects"]) != scene.ids:
             return Problem.SCHEMA, "valid_objects are not the node ids of scene_graph"
         meta = json.loads(row["meta"])
+        if not isinstance(meta, dict):
+            return Problem.SCHEMA, f"meta is a JSON {type(meta).__name__}, expected an object"
         dyn = Dynamics(meta["dynamics"])
         user = msgs[1]["content"]
-        if not meta.get("noise") and t is not TaskType.TEXT_TO_SCENE and render_compact(sg) not in user:
+        if not meta.get("noise") and t is not TaskType.TEXT_TO_SCENE and scene.compact not in user:
             return Problem.PROMPT_MISMATCH, "the prompt does not show scene_graph"
         if t is TaskType.FORWARD:
-            return self._forward(sg, meta, ref, dyn)
+            return self._forward(scene, meta, ref, dyn)
         if t is TaskType.INVERSE:
-            return self._inverse(sg, meta, ref, dyn)
+            return self._inverse(scene, meta, ref, dyn)
         if t is TaskType.NEXT_ACTION:
-            return self._next_action(row, sg, ref, dyn)
+            return self._next_action(row, scene, meta, ref, dyn)
         if t is TaskType.GOAL_INTERP:
             return self._goal(row, meta, ref)
         if t is TaskType.TEXT_TO_SCENE:
@@ -143,25 +231,29 @@ class Checker:
             return Problem.SCENE_TEXT, "the description does not state exactly the objects, relations and states"
         return None
 
-    def _forward(self, sg: SceneGraph, meta: dict[str, Any], ref: str, dyn: Dynamics) -> tuple[Problem, str] | None:
-        if dyn is Dynamics.ROBOSR:
-            after = apply_command(sg, meta["action"]).graph
+    def _forward(self, scene: _Scene, meta: dict[str, Any], ref: str, dyn: Dynamics) -> tuple[Problem, str] | None:
+        sg = scene.graph
+        if dyn is Dynamics.ROBOSR:  # apply_command's semantics on the cached world
+            w = scene.get_world()
+            act = w.resolve(parse_command(meta["action"]))
+            out = None if isinstance(act, Outcome) else w.apply(w.initial, act)
+            after = w.to_graph(out.state) if out is not None and out.ok else sg
         elif dyn is Dynamics.SYMBOLIC:
             from robosr.data.sources.symbolic import step
 
             after = step(sg, meta["action"])
         else:
-            after = from_wire_doc(meta["after"])
+            after = self.meta_graph(meta["after"]).graph
         want = P.forward_answer(diff(sg, after))
         if want != ref:
             return Problem.FORWARD_MISMATCH, f"expected {want!r}"
         return None
 
-    def _inverse(self, sg: SceneGraph, meta: dict[str, Any], ref: str, dyn: Dynamics) -> tuple[Problem, str] | None:
-        target = from_wire_doc(meta["after"])
+    def _inverse(self, scene: _Scene, meta: dict[str, Any], ref: str, dyn: Dynamics) -> tuple[Problem, str] | None:
+        sg = scene.graph
         cmds = P.parse_inverse_answer(ref)
         if dyn is Dynamics.ROBOSR:
-            w = World(sg)
+            w = scene.get_world()
             s = w.initial
             for c in cmds:
                 act = w.resolve(parse_command(c))
@@ -169,9 +261,15 @@ class Checker:
                 if not out.ok:
                     return Problem.INVERSE_INVALID, f"{c!r}: {out.message}"
                 s = out.state
-            if s != w.state_of(target):
+            if _same_wire(w.to_graph(s), meta["after"]):  # fast path: the 'after' wire lists, order aside
+                return None
+            target_scene = self.meta_graph(meta["after"])
+            target = target_scene.graph
+            same_order = tuple(n.id for n in target.nodes) == w.names  # state_of's own shortcut, cached
+            if s != (target_scene.get_world().initial if same_order else w.state_of(target)):
                 return Problem.INVERSE_MISMATCH, "replay does not reach the 'after' scene"
             return None
+        target = self.meta_graph(meta["after"]).graph
         if dyn is Dynamics.SYMBOLIC:
             from robosr.data.sources.symbolic import step
 
@@ -182,25 +280,27 @@ class Checker:
                 return Problem.INVERSE_MISMATCH, "symbolic replay does not reach the 'after' scene"
         return None
 
-    def _next_action(self, row: dict[str, Any], sg: SceneGraph, ref: str, dyn: Dynamics) -> tuple[Problem, str] | None:
+    def _next_action(self, row: dict[str, Any], scene: _Scene, meta: dict[str, Any], ref: str,
+                     dyn: Dynamics) -> tuple[Problem, str] | None:
+        sg = scene.graph
         line = ref.splitlines()[-1] if ref else ""
-        goal = goal_from_json(json.loads(row["goal"]))
+        goal = self.goal(row["goal"])
         if line.strip() == f"Action: {END}":
-            final_ok = evaluate(goal, sg).satisfied
+            final_ok = self.satisfied(row["goal"], scene)
             return None if final_ok else (Problem.END_TOO_EARLY, "END but the goal does not hold")
         cmd_text = extract_command(line)
         if cmd_text is None:
             return Problem.ACTION_UNPARSABLE, f"no command in {line!r}"
         if dyn is not Dynamics.ROBOSR:
-            return self._recorded_plan(sg, goal, cmd_text, json.loads(row["meta"]), dyn)
-        w = World(sg)
+            return self._recorded_plan(sg, goal, cmd_text, meta, dyn)
+        w = scene.get_world()
         act = w.resolve(parse_command(cmd_text))
         out = act if isinstance(act, Outcome) else w.apply(w.initial, act)
         if not out.ok:
             return Problem.ACTION_INVALID, out.message
-        gg = ground(goal, w)
-        l0 = self.plan_length(row["scene_graph"], row["goal"], w, gg, w.initial)
-        l1 = self.plan_length(row["scene_graph"], row["goal"], w, gg, out.state)
+        gg = _cached(scene.grounded, row["goal"], lambda: ground(goal, w))
+        l0 = self.plan_length(scene, row["goal"], gg, w.initial)
+        l1 = self.plan_length(scene, row["goal"], gg, out.state)
         if l0 is None or l1 is None or l1 != l0 - 1:
             return Problem.ACTION_NOT_OPTIMAL, f"plan length {l0} before, {l1} after {cmd_text!r}"
         return None
@@ -222,7 +322,8 @@ class Checker:
         return None
 
     def _goal(self, row: dict[str, Any], meta: dict[str, Any], ref: str) -> tuple[Problem, str] | None:
-        final = from_wire_doc(meta["final"])
+        final_scene = self.meta_graph(meta["final"])
+        final = final_scene.graph
         rels, states, forbidden = P.parse_goal_answer(ref)
         edges = set(final.edges)
         for e in rels:
@@ -234,25 +335,27 @@ class Checker:
         for name, st in states:
             if final.node(name).state != st:
                 return Problem.GOAL_TARGET_FALSE, f"{name} is not {st} in the final state"
-        if row["goal"] and not evaluate(goal_from_json(json.loads(row["goal"])), final).satisfied:
+        if row["goal"] and not self.satisfied(row["goal"], final_scene):
             return Problem.GOAL_UNSATISFIED, "the final state does not satisfy the goal"
         return None
 
 
-def verify_rows(rows: Iterable[dict[str, Any]], *, sample_rate: float = 1.0) -> tuple[VerifyReport, dict[str, set[str]]]:
-    """Check ``rows``; also returns scene key / trajectory id -> splits for the leak check."""
+def verify_rows(rows: Iterable[dict[str, Any]], *, sample_rate: float = 1.0, leaks: bool = True
+                ) -> tuple[VerifyReport, dict[str, set[str]]]:
+    """Check ``rows``; also returns scene key / trajectory id -> splits for the leak check (``leaks``)."""
     report = VerifyReport()
     checker = Checker()
     where: dict[str, set[str]] = {}
     for row in rows:
-        try:
-            meta = json.loads(row["meta"]) if isinstance(row.get("meta"), str) else {}
-        except (json.JSONDecodeError, RecursionError):
-            meta = {}
-        if not isinstance(meta, dict):
-            meta = {}
-        for k in (f"scene:{meta.get('scene_key')}", f"traj:{row.get('trajectory_id')}"):
-            where.setdefault(k, set()).add(str(row.get("split")))
+        if leaks:
+            try:
+                meta = json.loads(row["meta"]) if isinstance(row.get("meta"), str) else {}
+            except (json.JSONDecodeError, RecursionError):
+                meta = {}
+            if not isinstance(meta, dict):
+                meta = {}
+            for k in (f"scene:{meta.get('scene_key')}", f"traj:{row.get('trajectory_id')}"):
+                where.setdefault(k, set()).add(str(row.get("split")))
         if not _sampled(str(row.get("sample_id")), sample_rate):
             report.skipped += 1
             continue
@@ -313,7 +416,7 @@ def _verify_shard(args: tuple[str, float, str | None]) -> Part:
         where.setdefault(f"traj:{tr}", set()).add(str(sp))
     picked = [i for i, sid in enumerate(ids) if _sampled(str(sid), rate)]
     rows = table.take(picked).to_pylist() if len(picked) < len(ids) else table.to_pylist()
-    report, _ = verify_rows(rows)
+    report, _ = verify_rows(rows, leaks=False)
     for r in rows:
         if split is not None and r["split"] != split:
             report.bad.append(BadSample(str(r["sample_id"]), str(r["task_type"]), Problem.SCHEMA,
@@ -354,6 +457,7 @@ def _shard_jobs(out: Path, sample_rate: float) -> tuple[list[tuple[str, float, s
                 for f in sorted(present) if f not in known]
     for rel in listed:
         jobs.append((str(out / rel), sample_rate, split_of_file(Path(rel))))
+    jobs.sort(key=lambda j: -Path(j[0]).stat().st_size)  # largest first: workers finish together
     return jobs, bad
 
 
