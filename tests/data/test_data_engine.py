@@ -253,3 +253,24 @@ def test_push_uploads_card_shards_and_manifest_with_huggingface_hub(smoke: Path,
     assert up["folder_path"] == str(smoke) and up["repo_type"] == "dataset" and up["allow_patterns"] == UPLOAD
     with pytest.raises(ConfigError, match="user_or_org/name"):
         push(smoke, "no-slash")
+
+
+def test_cached_checks_still_catch_a_bad_row_after_good_rows_of_the_same_scene(smoke: Path) -> None:
+    rows = list(iter_rows(smoke))
+    checker = Checker()
+    assert all(checker.check(r) is None for r in rows)  # every cache warm
+    fwd = next(r for r in rows if r["task_type"] == "forward" and r["reference"] != "(no change)")
+    bad = dict(fwd, reference="(no change)")
+    bad["messages"] = fwd["messages"][:2] + [{"role": "assistant", "content": "(no change)"}]
+    assert checker.check(bad)[0] is Problem.FORWARD_MISMATCH
+    inv = next(r for r in rows if r["task_type"] == "inverse" and len(r["reference"].splitlines()) > 1)
+    cut = "\n".join(inv["reference"].splitlines()[:-1])
+    bad = dict(inv, reference=cut, messages=inv["messages"][:2] + [{"role": "assistant", "content": cut}])
+    assert checker.check(bad)[0] in (Problem.INVERSE_MISMATCH, Problem.INVERSE_INVALID)
+    nxt = next(r for r in rows if r["task_type"] == "next_action" and "END" not in r["reference"])
+    end = dict(nxt, reference="Action: END",
+               messages=nxt["messages"][:2] + [{"role": "assistant", "content": "Action: END"}])
+    assert checker.check(end)[0] is Problem.END_TOO_EARLY
+    meta = json.loads(inv["meta"])
+    meta["after"]["edges"] = meta["after"]["edges"][:-1]  # the 'after' scene no longer what the answer reaches
+    assert checker.check(dict(inv, meta=json.dumps(meta)))[0] in (Problem.INVERSE_MISMATCH, Problem.SCHEMA)
