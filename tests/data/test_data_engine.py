@@ -274,3 +274,22 @@ def test_cached_checks_still_catch_a_bad_row_after_good_rows_of_the_same_scene(s
     meta = json.loads(inv["meta"])
     meta["after"]["edges"] = meta["after"]["edges"][:-1]  # the 'after' scene no longer what the answer reaches
     assert checker.check(dict(inv, meta=json.dumps(meta)))[0] in (Problem.INVERSE_MISMATCH, Problem.SCHEMA)
+
+
+def test_an_interrupted_parallel_build_resumes_to_the_same_bytes(tmp_path: Path, smoke: Path) -> None:
+    out = tmp_path / "killed"
+    seen: list[int] = []
+
+    def stop_after_two(done: int, total: int) -> None:
+        seen.append(done)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        build(preset("smoke"), out, workers=2, progress=stop_after_two)
+    man = load_manifest(out)
+    assert man is not None and not man["complete"] and len(man["chunks"]) == 2
+    summary = build(preset("smoke"), out, workers=2)
+    assert summary.resumed_chunks == 2 and summary.rows == 400
+    assert _files(out) == _files(smoke)
+    assert sorted(p.name for p in (out / "data").iterdir()) == sorted(_files(smoke))  # nothing stray
