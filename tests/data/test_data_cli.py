@@ -274,3 +274,14 @@ def test_build_summary_reports_this_run_and_cpu_time(tmp_path: Path, capsys: pyt
     assert "this run: 60 samples" in text and "s CPU" in text
     code, text, err = _run(["data", "build", "--samples", "60", "--out", str(out)], capsys)
     assert code == 0 and "this run: 0 samples" in text, text + err
+
+
+def test_without_pyarrow_the_build_names_the_extra(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow -> ImportError
+    for argv in (["data", "build", "--samples", "20", "--out", str(tmp_path / "o")], ["data", "verify", str(tmp_path)],
+                 ["data", "show", str(tmp_path)]):
+        code, _, err = _run(argv, capsys)
+        _one_error(code, err, "pip install 'robosr[data]'")

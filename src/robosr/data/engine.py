@@ -360,6 +360,9 @@ def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine
     from robosr.data.shards import merge_stats
     from robosr.data.workers import local_chunks, ray_chunks
 
+    from robosr.data.shards import require_pyarrow
+
+    require_pyarrow()
     cfg.validate()
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")

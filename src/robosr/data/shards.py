@@ -24,13 +24,22 @@ from pathlib import Path
 from typing import Any
 
 from robosr.data.records import COLUMNS, SPLITS, Row
-from robosr.errors import DataError
+from robosr.errors import ConfigError, DataError
 from robosr.fsio import atomic_write_text
 
 BUCKET = 64  # characters per histogram bucket (length statistics)
 N_BUCKETS = 256
 STATE_DIR = ".robosr"
 DATA_DIR = "data"
+
+
+def require_pyarrow() -> None:
+    """One clear line instead of an ImportError traceback on a lean install."""
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        raise ConfigError("the data engine needs pyarrow: pip install 'robosr[data]'") from None
 
 
 def arrow_schema() -> Any:
@@ -191,6 +200,7 @@ def shard_files(out: Path, split: str | None = None) -> list[Path]:
 
 def iter_rows(out: Path, columns: list[str] | None = None, *, split: str | None = None) -> Iterator[dict[str, Any]]:
     """Rows of a built dataset, shard by shard (bounded memory); unreadable shards raise :class:`DataError`."""
+    require_pyarrow()
     import pyarrow.parquet as pq
 
     files = shard_files(Path(out), split)

@@ -474,6 +474,9 @@ def verify_dataset(out: str | Path, *, sample_rate: float = 1.0, workers: int = 
     """Verify every (or a hashed ``sample_rate`` share of) sample of the dataset under ``out``.
 
     Shards whose checksum or row count differ from the manifest are reported as damaged and not read."""
+    from robosr.data.shards import require_pyarrow
+
+    require_pyarrow()
     out = Path(out)
     jobs, damaged = _shard_jobs(out, sample_rate)
     if not jobs and not damaged:
