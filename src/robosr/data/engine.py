@@ -357,10 +357,8 @@ def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine
           jsonl: bool = False, progress: Callable[[int, int], None] | None = None) -> BuildSummary:
     """Build (or resume, repairing damaged chunks) the dataset of ``cfg`` under ``out``."""
     from robosr.data.card import render_card
-    from robosr.data.shards import merge_stats
+    from robosr.data.shards import merge_stats, require_pyarrow
     from robosr.data.workers import local_chunks, ray_chunks
-
-    from robosr.data.shards import require_pyarrow
 
     require_pyarrow()
     cfg.validate()

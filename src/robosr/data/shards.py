@@ -36,7 +36,7 @@ DATA_DIR = "data"
 def require_pyarrow() -> None:
     """One clear line instead of an ImportError traceback on a lean install."""
     try:
-        import pyarrow  # noqa: F401
+        import pyarrow
         import pyarrow.parquet  # noqa: F401
     except ImportError:
         raise ConfigError("the data engine needs pyarrow: pip install 'robosr[data]'") from None
