@@ -293,3 +293,18 @@ def test_an_interrupted_parallel_build_resumes_to_the_same_bytes(tmp_path: Path,
     assert summary.resumed_chunks == 2 and summary.rows == 400
     assert _files(out) == _files(smoke)
     assert sorted(p.name for p in (out / "data").iterdir()) == sorted(_files(smoke))  # nothing stray
+
+
+def test_training_reads_one_split_of_a_build(smoke: Path) -> None:
+    pytest.importorskip("datasets")
+    from robosr.training.config import DataSpec
+    from robosr.training.data import load_rows, resolve_files
+
+    man = load_manifest(smoke)
+    assert man is not None
+    for split in ("train", "validation", "test"):
+        want = sum(f["rows"] for e in man["chunks"] for f in e["files"] if f["split"] == split)
+        files = resolve_files(str(smoke), split)
+        assert files and all(Path(f).name.startswith(f"{split}-") for f in files)
+        ds = load_rows(str(smoke), DataSpec(train=str(smoke), split=split), ("messages",))
+        assert len(ds) == want and set(ds["split"]) == {split}

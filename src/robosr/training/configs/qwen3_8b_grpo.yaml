@@ -14,7 +14,7 @@ model:
   chat_template_kwargs: {enable_thinking: false}
 adapter: runs/qwen3_8b_sft/final
 data:
-  train: data/robosr/train.parquet
+  train: data/robosr                 # a `robosr data build` folder; the split below picks data/train-*.parquet
   task_types: [next_action]
   split: train
 train:

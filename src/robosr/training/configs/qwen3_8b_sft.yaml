@@ -22,7 +22,7 @@ lora:
   dropout: 0.05
   target_modules: all-linear  # every linear layer (q/k/v/o and MLP), not the LM head
 data:
-  train: data/robosr/train.parquet   # `robosr data build ... --out data/robosr`
+  train: data/robosr                 # a `robosr data build ... --out data/robosr` folder (data/train-*.parquet)
   eval: null
   task_types: []                     # all six task types
   split: train
