@@ -50,7 +50,7 @@ def parse_sources(texts: list[str], share: float) -> tuple[tuple[Any, float], ..
     for s in texts:
         try:
             doc = json.loads(s)
-        except (json.JSONDecodeError, RecursionError) as exc:
+        except (ValueError, RecursionError) as exc:
             raise ConfigError(f"--source {s[:80]!r}: not JSON ({exc}); expected e.g. "
                               "'{\"name\": \"virtualhome\", \"root\": \"...\"}'") from None
         extra.append((source_from_json(doc), share))

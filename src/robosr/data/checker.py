@@ -348,7 +348,7 @@ def verify_rows(rows: Iterable[dict[str, Any]], *, sample_rate: float = 1.0, lea
         if leaks:
             try:
                 meta = json.loads(row["meta"]) if isinstance(row.get("meta"), str) else {}
-            except (json.JSONDecodeError, RecursionError):
+            except (ValueError, RecursionError):
                 meta = {}
             if not isinstance(meta, dict):
                 meta = {}

@@ -20,6 +20,7 @@ from robosr.schema.jsonio import _check_keys
 
 CONFIG_FORMAT = "robosr.data_build"
 CONFIG_VERSION = 1
+MAX_SAMPLES = 1_000_000_000  # far above the paper's 1.6M; a typo'd size fails fast instead of running for days
 
 # Manip-Cognition-1.6M: 15k scene abstraction, 1.285M action planning, 0.3M goal interpretation.
 PAPER_COUNTS = {TaskType.SCENE_TO_TEXT: 7_500, TaskType.TEXT_TO_SCENE: 7_500, TaskType.NEXT_ACTION: 585_000,
@@ -53,8 +54,8 @@ class BuildConfig:
         return out
 
     def validate(self) -> None:
-        if self.samples <= 0:
-            raise ConfigError(f"samples must be positive, got {self.samples}")
+        if not 0 < self.samples <= MAX_SAMPLES:
+            raise ConfigError(f"samples must be in 1..{MAX_SAMPLES:_} (one build), got {self.samples}")
         for t, s in self.mix:
             if t not in {x.value for x in TaskType}:
                 raise ConfigError(f"mix names unknown task type {t!r}; known: {[x.value for x in TaskType]}")

@@ -293,7 +293,7 @@ def load_manifest(out: str | Path) -> dict[str, Any] | None:
         return None
     try:
         doc = json.loads(p.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (OSError, ValueError, RecursionError) as exc:
         raise DataError(f"{p}: not a readable manifest ({type(exc).__name__}: {exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != MANIFEST_FORMAT:
         raise DataError(f"{p}: not a robosr dataset manifest (format {MANIFEST_FORMAT!r} expected)")
