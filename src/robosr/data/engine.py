@@ -19,7 +19,7 @@ import json
 import random
 import resource
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -153,7 +153,7 @@ class ChunkPlan:
     lo: int
     stop: int  # units [lo, stop) were consumed
     final: bool
-    decisions: tuple[tuple[str, tuple[int, ...]], ...]  # per consumed unit: split, accepted row indices
+    decisions: tuple[tuple[str, bytes], ...]  # per consumed unit: split, bitmask of the accepted rows (compact)
     counts: dict[str, int]
     dropped: dict[str, int]
     scenes: dict[str, str]
@@ -164,8 +164,8 @@ def write_chunk(out: Path, cfg: BuildConfig, plan: ChunkPlan, unit_rows: list[li
     """Write a decided chunk: one shard per split that has rows, and its dedup keys; its manifest entry."""
     by_split: dict[str, list[Row]] = {s: [] for s in SPLITS}
     keys: list[int] = []
-    for (split, idx), rows in zip(plan.decisions, unit_rows):
-        for i in idx:
+    for (split, mask), rows in zip(plan.decisions, unit_rows):
+        for i in (i for i in range(len(rows)) if mask[i >> 3] >> (i & 7) & 1):
             r = rows[i]
             r["split"] = split
             if r["family"] in cfg.holdout_families:
@@ -202,18 +202,18 @@ class Merger:
         tr, va, _ = self.cfg.split_ratios
         return "train" if x < tr else "validation" if x < tr + va else "test"
 
-    def add_unit(self, m: UnitMeta | None) -> tuple[str, tuple[int, ...]]:
+    def add_unit(self, m: UnitMeta | None) -> tuple[str, bytes]:
         if m is None:
-            return "train", ()
+            return "train", b""
         split = self.split_of(m.scene_key, m.heldout)
         prev = self.scenes.get(m.scene_key)
         if prev is not None and prev != split:
             if m.heldout:
                 self.dropped["scene_leak"] += len(m.keys)
-                return split, ()
+                return split, bytes((len(m.keys) + 7) // 8)
             split = prev  # the scene already lives in that split: keep it there
         self.scenes[m.scene_key] = split
-        taken: list[int] = []
+        taken = bytearray((len(m.keys) + 7) // 8)
         for i, (key, t) in enumerate(zip(m.keys, m.types)):
             if self.counts[t] >= self.targets[t]:
                 self.dropped["over_quota"] += 1
@@ -223,8 +223,8 @@ class Merger:
                 continue
             self.keys.add(key)
             self.counts[t] += 1
-            taken.append(i)
-        return split, tuple(taken)
+            taken[i >> 3] |= 1 << (i & 7)
+        return split, bytes(taken)
 
     def plan_chunk(self, index: int, lo: int, metas: list[UnitMeta | None], last: bool) -> ChunkPlan:
         counts0, dropped0, scenes0 = dict(self.counts), dict(self.dropped), set(self.scenes)
@@ -274,7 +274,7 @@ def build_chunk_here(bp: BuildPlan, merger: Merger, c: int) -> dict[str, Any]:
     return write_chunk(bp.out, bp.cfg, plan, rows, bp.jsonl)
 
 
-def _inline(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Iterator[dict[str, Any]]:
+def _inline(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Generator[dict[str, Any], None, None]:
     for c in range(start, bp.n_chunks):
         entry = build_chunk_here(bp, merger, c)
         yield entry
@@ -400,11 +400,15 @@ def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine
 
     if not (chunks and chunks[-1]["final"]):
         runner = ray_chunks if engine is Engine.RAY else local_chunks if workers > 1 else _inline
-        for entry in runner(bp, merger, len(chunks), workers):
-            chunks.append(entry)
-            write_manifest(False)
-            if progress is not None:
-                progress(sum(merger.counts.values()), cfg.samples)
+        entries = runner(bp, merger, len(chunks), workers)
+        try:
+            for entry in entries:
+                chunks.append(entry)
+                write_manifest(False)
+                if progress is not None:
+                    progress(sum(merger.counts.values()), cfg.samples)
+        finally:
+            entries.close()  # stop the workers now, also when interrupted (not when the traceback is freed)
     if not merger.done:
         merger.dropped["unfilled"] = sum(max(0, merger.targets[t] - n) for t, n in merger.counts.items())
     _cleanup(out, chunks)

@@ -2,14 +2,17 @@
 
 Local protocol (one pipe per worker, fork start)::
 
-    parent -> worker  ("gen", c, lo, hi)      generate chunk c
-    worker -> parent  ("meta", c, metas)      the chunk's keys and types (no prompts)
-    parent -> worker  ("write", plan)         decisions, made in chunk order by the parent
-                      ("skip",)               the build finished before chunk c
+    parent -> worker  ("gen", c, lo, hi)      queue chunk c (each worker has up to DEPTH chunks queued)
+    worker -> parent  ("meta", c, metas)      the chunk's keys and types (no prompts); rows stay in the worker
+    parent -> worker  ("write", plan)         decisions (compact bitmasks), made in chunk order by the parent
+                      ("skip", c)             the build finished before chunk c: drop it
+                      ("stop",)
     worker -> parent  ("done", c, entry)      shards written; their manifest entry
-    worker -> parent  ("error", c, text)      anything that went wrong in the worker
+                      ("error", c, text)      anything that went wrong in the worker
 
-The parent holds no rows: it decides from keys and merges manifest entries, so the work that grows
+A worker never waits for decisions: it generates its next queued chunk and, between units, polls
+for control messages, so a decided chunk is written promptly and a skipped one is abandoned.  The
+parent holds no rows: it decides from keys and merges manifest entries, so the work that grows
 with the data (sampling, rendering, Parquet encoding, hashing) runs on every core.
 """
 
@@ -17,7 +20,8 @@ from __future__ import annotations
 
 import contextlib
 import traceback
-from collections.abc import Iterator
+from collections import deque
+from collections.abc import Generator
 from typing import TYPE_CHECKING, Any
 
 from robosr.errors import ConfigError, DataError, RobosrError
@@ -27,34 +31,81 @@ if TYPE_CHECKING:
 
     from robosr.data.engine import BuildPlan, Merger
 
+DEPTH = 2  # chunks queued per worker: one being generated while the previous waits for its decisions
+
+
+class _Stop(Exception):
+    pass
+
+
+class _Worker:
+    def __init__(self, conn: Connection, bp: BuildPlan) -> None:
+        self.conn, self.bp = conn, bp
+        self.todo: deque[tuple[int, int, int]] = deque()
+        self.held: dict[int, list[Any]] = {}
+        self.skipped: set[int] = set()
+        self.current = -1
+
+    def handle(self, msg: tuple[Any, ...]) -> None:
+        from robosr.data.engine import write_chunk
+
+        kind = msg[0]
+        if kind == "gen":
+            self.todo.append((msg[1], msg[2], msg[3]))
+        elif kind == "write":
+            plan = msg[1]
+            rows = self.held.pop(plan.index)
+            self.conn.send(("done", plan.index, write_chunk(self.bp.out, self.bp.cfg, plan, rows, self.bp.jsonl)))
+        elif kind == "skip":
+            self.skipped.add(msg[1])
+            self.held.pop(msg[1], None)
+        else:
+            raise _Stop
+
+    def drain(self) -> None:
+        while self.conn.poll():
+            self.handle(self.conn.recv())
+
+    def run(self) -> None:
+        from robosr.data.engine import _unit_rows, unit_meta
+
+        holdout = self.bp.cfg.holdout_families
+        while True:
+            while not self.todo:
+                self.handle(self.conn.recv())
+            c, lo, hi = self.todo.popleft()
+            if c in self.skipped:
+                continue
+            self.current = c
+            rows = []
+            for i in range(lo, hi):
+                rows.append(_unit_rows(i))
+                self.drain()
+                if c in self.skipped:
+                    break
+            if c in self.skipped:
+                continue
+            self.held[c] = rows
+            self.conn.send(("meta", c, [unit_meta(r, holdout) for r in rows]))
+            self.drain()
+
 
 def _worker_main(conn: Connection, bp: BuildPlan) -> None:
-    from robosr.data.engine import generate_chunk, init_worker, write_chunk
+    from robosr.data.engine import init_worker
 
-    c = -1
+    w = _Worker(conn, bp)
     try:
         init_worker(bp.config_json)
-        while True:
-            msg = conn.recv()
-            if msg[0] == "stop":
-                return
-            _, c, lo, hi = msg
-            rows, metas = generate_chunk(lo, hi)
-            conn.send(("meta", c, metas))
-            reply = conn.recv()
-            if reply[0] == "write":
-                conn.send(("done", c, write_chunk(bp.out, bp.cfg, reply[1], rows, bp.jsonl)))
-            elif reply[0] == "stop":
-                return
-    except (EOFError, KeyboardInterrupt):
+        w.run()
+    except (_Stop, EOFError, KeyboardInterrupt):
         return
     except BaseException as exc:  # report, never hang the parent
         text = str(exc) if isinstance(exc, RobosrError | OSError) else traceback.format_exc()
         with contextlib.suppress(OSError):
-            conn.send(("error", c, f"{type(exc).__name__}: {text}"))
+            conn.send(("error", w.current, f"{type(exc).__name__}: {text}"))
 
 
-def local_chunks(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Iterator[dict[str, Any]]:
+def local_chunks(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Generator[dict[str, Any], None, None]:
     """Entries of chunks ``start, start+1, ...`` (in order) built by ``workers`` processes."""
     import multiprocessing as mp
     from multiprocessing.connection import wait
@@ -69,68 +120,62 @@ def local_chunks(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Ite
         child.close()
         conns.append(parent)
         procs.append(p)
-    idle = list(conns)
-    busy: dict[Any, int] = {}
-    metas: dict[int, tuple[Any, Any]] = {}
+    inflight: dict[Any, set[int]] = {c: set() for c in conns}
+    owner: dict[int, Any] = {}
+    metas: dict[int, Any] = {}
     entries: dict[int, dict[str, Any]] = {}
     dispatch = decide = emit = start
     final: int | None = None
     try:
         while final is None or emit <= final:
-            while idle and final is None and dispatch < bp.n_chunks:
-                conn = idle.pop()
-                lo, hi = bp.bounds(dispatch)
-                conn.send(("gen", dispatch, lo, hi))
-                busy[conn] = dispatch
+            while final is None and dispatch < bp.n_chunks:
+                conn = min(conns, key=lambda k: len(inflight[k]))
+                if len(inflight[conn]) >= DEPTH:
+                    break
+                conn.send(("gen", dispatch, *bp.bounds(dispatch)))
+                inflight[conn].add(dispatch)
+                owner[dispatch] = conn
                 dispatch += 1
             if emit in entries:
                 yield entries.pop(emit)
                 emit += 1
                 continue
-            if not busy:
-                break  # nothing left to generate (cannot happen before the last chunk is final)
-            ready: list[Any] = wait(list(busy))
+            if not owner:
+                break  # nothing left in flight (cannot happen before the last chunk is final)
+            ready: list[Any] = wait(conns)
             for conn in ready:
                 try:
                     msg = conn.recv()
                 except EOFError:
-                    raise DataError(f"a data-build worker died while building chunk {busy.get(conn)}") from None
+                    raise DataError(f"a data-build worker died while building chunk(s) {sorted(inflight[conn])}"
+                                    ) from None
                 if msg[0] == "error":
                     raise DataError(f"data-build worker failed on chunk {msg[1]}: {msg[2]}")
                 if msg[0] == "meta":
-                    if final is not None and msg[1] > final:
-                        conn.send(("skip",))
-                        del busy[conn]
-                        idle.append(conn)
-                    else:
-                        metas[msg[1]] = (conn, msg[2])
+                    if msg[1] in owner:  # not skipped meanwhile
+                        metas[msg[1]] = msg[2]
                 else:  # done
                     entries[msg[1]] = msg[2]
-                    del busy[conn]
-                    idle.append(conn)
+                    inflight[conn].discard(msg[1])
+                    del owner[msg[1]]
             while final is None and decide in metas:
-                conn, m = metas.pop(decide)
                 lo, _ = bp.bounds(decide)
-                plan = merger.plan_chunk(decide, lo, m, decide == bp.n_chunks - 1)
-                conn.send(("write", plan))
+                plan = merger.plan_chunk(decide, lo, metas.pop(decide), decide == bp.n_chunks - 1)
+                owner[decide].send(("write", plan))
                 if plan.final:
                     final = decide
+                    for c in [c for c in owner if c > final]:
+                        owner[c].send(("skip", c))
+                        inflight[owner[c]].discard(c)
+                        del owner[c]
+                        metas.pop(c, None)
                 decide += 1
-            if final is not None:
-                for c in [c for c in metas if c > final]:
-                    conn, _ = metas.pop(c)
-                    conn.send(("skip",))
-                    del busy[conn]
-                    idle.append(conn)
-    finally:  # workers still busy here only generate chunks past the last one (or the build failed)
+    finally:  # workers answer "stop" between units; one that does not (or a failed build) is terminated
         for conn, p in zip(conns, procs):
-            if conn in busy:
+            try:
+                conn.send(("stop",))
+            except OSError:
                 p.terminate()
-            else:
-                try:
-                    conn.send(("stop",))
-                except OSError:
-                    p.terminate()
         for p in procs:
             p.join(timeout=10)
             if p.is_alive():
@@ -140,7 +185,7 @@ def local_chunks(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Ite
             conn.close()
 
 
-def ray_chunks(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Iterator[dict[str, Any]]:
+def ray_chunks(bp: BuildPlan, merger: Merger, start: int, workers: int) -> Generator[dict[str, Any], None, None]:
     """Chunks generated by Ray tasks; the driver decides and writes (Ray workers may be on other hosts)."""
     try:
         import ray
