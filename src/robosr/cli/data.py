@@ -139,9 +139,15 @@ def register(app: typer.Typer) -> None:
         typer.echo("all samples verified")
 
     @data.command("stats")
-    def stats_cmd(directory: Annotated[Path, typer.Argument()]) -> None:
-        """Counts per split, held-out reason, task type, source and family (from the manifest)."""
+    def stats_cmd(
+        directory: Annotated[Path, typer.Argument()],
+        tokenizer: Annotated[Path | None, typer.Option(help="local tokenizer folder: token-length histograms")] = None,
+        limit: Annotated[int | None, typer.Option(help="tokenise at most this many samples")] = None,
+        plot: Annotated[Path | None, typer.Option(help="also write the length histograms as a PNG")] = None,
+    ) -> None:
+        """Counts per split, held-out reason, task type, source and family (from the manifest), then lengths."""
         from robosr.data.engine import load_manifest, manifest_files
+        from robosr.data.lengths import show_lengths
         from robosr.data.shards import merge_stats
         from robosr.errors import DataError
 
@@ -155,6 +161,7 @@ def register(app: typer.Typer) -> None:
         typer.echo(json.dumps({"complete": man["complete"], "shards": len(files),
                                "rows": sum(f["rows"] for f in files), **st["counts"], "dropped": man["dropped"]},
                               indent=2))
+        typer.echo(show_lengths(directory, st["lengths"], tokenizer=tokenizer, limit=limit, plot=plot), nl=False)
 
     @data.command("show")
     def show_cmd(
