@@ -289,3 +289,32 @@ def test_without_pyarrow_the_build_names_the_extra(tmp_path: Path, capsys: pytes
                  ["data", "show", str(tmp_path)]):
         code, _, err = _run(argv, capsys)
         _one_error(code, err, "pip install 'robosr[data]'")
+
+
+def test_push_command_uses_huggingface_hub(built: Path, capsys: pytest.CaptureFixture[str],
+                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    hub = pytest.importorskip("huggingface_hub")
+    uploads: list[dict] = []
+
+    class FakeApi:
+        def __init__(self, token: str | None = None) -> None:
+            pass
+
+        def create_repo(self, repo_id: str, **kw: object) -> None:
+            assert repo_id == "me/ds" and kw["repo_type"] == "dataset"
+
+        def upload_folder(self, **kw: object) -> str:
+            uploads.append(kw)
+            return "https://hf.co/datasets/me/ds/commit/abc"
+
+    monkeypatch.setattr(hub, "HfApi", FakeApi)
+    code, text, err = _run(["data", "push", str(built), "--repo", "me/ds"], capsys)
+    assert code == 0, err
+    assert "commit/abc" in text and uploads[0]["folder_path"] == str(built)
+    # an unfinished or damaged build is refused before anything is uploaded
+    out = built.parent / "damaged"
+    shutil.copytree(built, out)
+    next((out / "data").glob("train-*.parquet")).write_bytes(b"cut")
+    code, _, err = _run(["data", "push", str(out), "--repo", "me/ds"], capsys)
+    _one_error(code, err, "damaged file(s)")
+    assert len(uploads) == 1
