@@ -90,6 +90,12 @@ def _digest(out: Path) -> str:
     return h.hexdigest()
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (pool workers count once they are joined)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _load() -> str:
     return "load average " + "/".join(f"{x:.1f}" for x in os.getloadavg())
 
@@ -132,11 +138,11 @@ def main() -> None:
             shutil.rmtree(tmp / "w1")
         if args.verify_rate > 0:
             for w in sorted({1, args.workers}) if args.n <= 100_000 else [args.workers]:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), _cpu()
                 rep = verify_dataset(tmp / "wn", sample_rate=args.verify_rate, workers=w)
-                vt = time.perf_counter() - t0
-                print(f"verify, {w} worker(s): {rep.checked} checked ({args.verify_rate:.0%}) in {vt:.1f}s = "
-                      f"{rep.checked / vt:.0f} samples/s, {len(rep.bad)} bad ({_load()})", flush=True)
+                vt, vc = time.perf_counter() - t0, _cpu() - c0
+                print(f"verify, {w} worker(s): {rep.checked} checked ({args.verify_rate:.0%}) in {vt:.1f}s wall, "
+                      f"{vc:.1f}s CPU = {rep.checked / vt:.0f} samples/s, {len(rep.bad)} bad ({_load()})", flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
