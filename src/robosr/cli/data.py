@@ -64,7 +64,8 @@ def register(app: typer.Typer) -> None:
     @data.command("build")
     def build_cmd(
         out: Annotated[Path, typer.Option("--out", help="output directory (resumed if it holds this build)")],
-        preset: Annotated[str, typer.Option(help="paper (1.6M, the paper's mix) or smoke (tiny)")] = "smoke",
+        preset: Annotated[str, typer.Option(
+            help="paper (1.6M, the paper's mix), smoke (tiny) or ft (in-domain GSR cells, --per-cell k)")] = "smoke",
         samples: Annotated[int | None, typer.Option(help="total samples (default: the preset's)")] = None,
         workers: Annotated[int, typer.Option(help="worker processes (each writes its own shards) / ray CPUs")] = 1,
         seed: Annotated[int, typer.Option(help="seed; same seed -> same dataset for any worker count")] = 0,
@@ -76,8 +77,19 @@ def register(app: typer.Typer) -> None:
         mix: Annotated[str | None, typer.Option(
             help="task-type shares summing to 1, e.g. 'next_action=0.5,forward=0.2,inverse=0.1,goal_interp=0.2'")
         ] = None,
+        domain: Annotated[str | None, typer.Option(
+            "--domain", help="a declarative domain file or shipped name: build next_action/forward/inverse/goal_interp "
+                             "samples from its --tasks instead")] = None,
+        tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
+        fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",
+        per_cell: Annotated[int, typer.Option(help="ft preset: trajectories per GSR cell (k = 12, 24, 36)")] = 12,
     ) -> None:
-        """Build a dataset (streaming, resumable, deterministic; damaged shards are rebuilt on rerun)."""
+        """Build a dataset (streaming, resumable, deterministic; damaged shards are rebuilt on rerun);
+        with --domain, from a domain's tasks."""
+        if domain is not None:
+            from robosr.cli.domains import data_domain
+
+            return data_domain(domain, tasks, out, seed=seed, fmt=fmt)
         from dataclasses import replace
 
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
@@ -92,7 +104,10 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--workers must be >= 1, got {workers}")
         if engine not in {e.value for e in Engine}:
             raise ConfigError(f"--engine {engine!r}: expected one of {[e.value for e in Engine]}")
-        cfg = make_preset(preset, samples=samples, seed=seed, sources=parse_sources(source or [], source_share))
+        if per_cell < 1:
+            raise ConfigError(f"--per-cell must be >= 1, got {per_cell}")
+        cfg = make_preset(preset, samples=samples, seed=seed, sources=parse_sources(source or [], source_share),
+                          per_cell=per_cell)
         if mix:
             cfg = replace(cfg, mix=parse_mix(mix))
         cfg.validate()
