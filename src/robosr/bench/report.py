@@ -17,6 +17,7 @@ from robosr.bench.metrics import CELL_ORDER, Failure, summarise
 from robosr.bench.records import EpisodeRecord
 from robosr.errors import RobosrError, SchemaError, VersionError
 from robosr.fsio import atomic_write_json, atomic_write_text
+from robosr.provenance import provenance
 from robosr.tasks.task import LEVEL_TITLES, LEVELS, SUITES
 
 SUMMARY_FORMAT = "robosr.bench.summary"
@@ -98,6 +99,7 @@ def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, w
             "episode_seconds": sum(r.seconds for r in records),
             "agent_seconds": sum(r.agent_seconds for r in records),
         },
+        "provenance": provenance(),
     }
 
 

@@ -9,6 +9,8 @@ from typing import Annotated, Any, Optional
 
 import typer
 
+from robosr.cli.runconfig import run_config_option
+
 bench_app = typer.Typer(help="Closed-loop benchmark of agents on GSR-bench tasks.", no_args_is_help=True)
 
 
@@ -94,6 +96,7 @@ def bench_gsr(
     observe: Annotated[str, typer.Option("--observe", help="true (= symbolic) | corrupted | perception: the agent sees the true graph, one damaged by the data engine's noise model, or the belief graph perceived from rendered RGB-D frames (the world and scores stay true)")] = "true",
     noise_rate: Annotated[float, typer.Option("--noise-rate", help="with --observe corrupted: share of location edges damaged per observation; objects renamed/missing with probability R/4")] = 0.2,
     noise: Annotated[str, typer.Option("--noise", help="with --observe perception: clean | moderate | heavy (rendered RGB-D noise, documented in robosr.sim.noise)")] = "moderate",
+    run_config: Annotated[Optional[Path], run_config_option()] = None,  # noqa: UP045
 ) -> None:
     """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
 

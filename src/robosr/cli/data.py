@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from robosr.cli.runconfig import run_config_option
+
 
 def register(app: typer.Typer) -> None:
     data = typer.Typer(help="Build, verify and inspect training datasets.", no_args_is_help=True)
@@ -33,6 +35,7 @@ def register(app: typer.Typer) -> None:
         tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
         fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",
         per_cell: Annotated[int, typer.Option(min=1, help="ft preset: trajectories per GSR cell (k = 12, 24, 36)")] = 12,
+        run_config: Annotated[Path | None, run_config_option()] = None,
     ) -> None:
         """Build a dataset (streaming, resumable, deterministic); with --domain, from a domain's tasks."""
         if domain is not None:

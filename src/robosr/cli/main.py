@@ -17,6 +17,23 @@ app = typer.Typer(
 )
 core.register(app)
 
+
+def _version(value: bool) -> None:
+    if value:
+        from robosr.provenance import git_commit, robosr_version
+
+        git = git_commit()
+        typer.echo(f"robosr {robosr_version()}" + (f" (git {git['commit'][:12]}{'+dirty' if git['dirty'] else ''})"
+                                                   if git else ""))
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", is_eager=True, callback=_version,
+                                       help="print robosr's version (and git commit) and exit")) -> None:
+    """Robot task reasoning over structured scene graphs."""
+
+
 for _module in ("gsr_tools", "bench", "data", "train", "view", "agents", "ros", "perceive", "domains", "experiment"):
     try:
         _mod = __import__(f"robosr.cli.{_module}", fromlist=["register"])

@@ -25,6 +25,7 @@ from robosr.data.records import Row, TaskType
 from robosr.data.shards import merge_stats, read_keys, render_card, write_shard
 from robosr.errors import ConfigError, DataError
 from robosr.fsio import atomic_write_json, atomic_write_text
+from robosr.provenance import provenance
 
 MANIFEST_FORMAT = "robosr.dataset_manifest"
 MANIFEST_VERSION = 1
@@ -195,7 +196,7 @@ class _Merger:
         atomic_write_json(self.out / "manifest.json", {
             "format": MANIFEST_FORMAT, "version": MANIFEST_VERSION, "config": self.cfg.to_json(),
             "shards": self.shards, "next_unit": next_unit, "complete": complete, "counts": self.counts,
-            "dropped": self.dropped,
+            "dropped": self.dropped, "provenance": provenance(),
         }, indent=None)
 
     def resume(self, manifest: dict[str, Any]) -> int:
