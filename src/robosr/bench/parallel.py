@@ -40,7 +40,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from robosr.agents.base import AGENTS, Agent, agent_config
+from robosr.agents.base import AGENTS, Agent, agent_class, agent_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
 from robosr.bench.resume import resume_episode
@@ -77,10 +77,13 @@ def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, ma
     if instructions:
         blob = json.dumps({str(k): v for k, v in sorted(instructions.items())}, ensure_ascii=False)
         digest = hashlib.sha256(blob.encode()).hexdigest()[:16]
+    cls = agent_class(agent)
     doc = {"format": RUN_FORMAT, "version": RUN_VERSION, "agent": agent, "options": dict(options),
-           "privileged": bool(AGENTS.get(agent).privileged), "mode": mode.value, "seed": seed,
+           "privileged": bool(cls.privileged), "mode": mode.value, "seed": seed,
            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest,
            "profile": profile.value}
+    if cls.name != agent:  # a plug-in found by module path or entry point: reports show its own name
+        doc["name"] = cls.name
     from robosr.bench.corrupt import Corruptor
 
     if isinstance(observe, Corruptor):  # only non-symbolic runs carry the keys: earlier folders still resume

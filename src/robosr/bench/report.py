@@ -37,13 +37,16 @@ def _agent_config(config: dict[str, Any]) -> Any:
 
 def run_label(config: dict[str, Any]) -> str:
     """``planner``; ``llm:<model>`` when the agent has a model option; the agent config's own
-    ``label()`` when it has one (the llm agent: model, prompt and sampling preset)."""
+    ``label()`` when it has one (the llm agent: model, prompt and sampling preset).  Plug-ins found by
+    module path or entry point are named by their config's ``name``."""
+    name = config.get("name", config["agent"])
     cfg = _agent_config(config)
     label = getattr(cfg, "label", None)
     if callable(label):
-        return f"{config['agent']}:{label()}"
+        return f"{name}:{label()}"
     model = config.get("options", {}).get("model")
-    return f"{config['agent']}:{model}" if model else str(config["agent"])
+    name = config.get("name", config["agent"])
+    return f"{name}:{model}" if model else str(name)
 
 
 def agent_settings(config: dict[str, Any]) -> dict[str, Any] | None:

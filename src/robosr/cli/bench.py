@@ -5,11 +5,14 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
 from robosr.cli.runconfig import run_config_option
+
+if TYPE_CHECKING:
+    from robosr.tasks.task import Task
 
 bench_app = typer.Typer(help="Closed-loop benchmark of agents on GSR-bench tasks.", no_args_is_help=True)
 
@@ -20,12 +23,13 @@ def register(app: typer.Typer) -> None:
 
 def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
     """``key=value`` strings -> typed options of the agent's config dataclass."""
-    from robosr.agents.base import AGENTS, _load_builtin_agents
+    from robosr.agents.base import agent_class
     from robosr.errors import ConfigError
 
-    _load_builtin_agents()
-    cls = AGENTS.get(agent)
-    fields = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    cls = agent_class(agent)
+    # annotations are strings under 'from __future__ import annotations', types otherwise (plug-ins)
+    fields = {f.name: f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+              for f in dataclasses.fields(cls)}
     out: dict[str, Any] = {}
     for pair in pairs:
         key, sep, raw = pair.partition("=")
@@ -76,9 +80,50 @@ def read_instructions(path: Path) -> dict[int, str]:
     return out
 
 
+def plots_available(plots: bool) -> bool:
+    """``plots``, unless matplotlib is missing: then one note on stderr, and the tables are written anyway."""
+    if not plots:
+        return False
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        typer.echo("note: matplotlib is not installed, so no plots are written (pip install 'robosr[bench]')",
+                   err=True)
+        return False
+    return True
+
+
+def select_tasks(configs: Path | None, generate: int | None, seed: int,
+                 instructions: Path | None) -> tuple[list[Task], dict[int, str] | None]:
+    """The run's tasks (``--configs`` or ``--generate``; the bundled sample by default) and shown instructions."""
+    from robosr.errors import ConfigError
+
+    if generate is not None and configs is not None:
+        raise ConfigError("give either --configs or --generate, not both")
+    if generate is not None:
+        if generate < 1:
+            raise ConfigError(f"--generate needs N >= 1 tasks per cell, got {generate}")
+        try:
+            from robosr.tasks.generate import generate_tasks
+        except ModuleNotFoundError as exc:
+            raise ConfigError(f"procedural task generation is not available in this build ({exc})") from None
+        tasks = generate_tasks(generate, seed)
+    else:
+        from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+
+        tasks = load_gsr_tasks(configs if configs is not None else sample_configs_path())
+    shown = read_instructions(instructions) if instructions is not None else None
+    if shown:
+        numbers = {t.number for t in tasks}
+        unknown = sorted(set(shown) - numbers)
+        if unknown:
+            typer.echo(f"warning: --instructions names config(s) not in this run: {unknown[:10]}", err=True)
+    return list(tasks), shown
+
+
 @bench_app.command("gsr")
 def bench_gsr(
-    agent: Annotated[str, typer.Option("--agent", "-a", help="registered agent: planner, interpreter, llm, random, ...")],
+    agent: Annotated[str, typer.Option("--agent", "-a", help="agent: planner, interpreter, llm, random, noop, model, an entry point of 'robosr.agents', or my_pkg.agents:MyAgentConfig")],
     out: Annotated[Optional[Path], typer.Option("--out", "-o", help="run folder (episodes.jsonl, summary.json, table.md); default runs/<agent>-<mode>-seed<S>")] = None,  # noqa: UP045
     configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml (default: bundled sample)")] = None,  # noqa: UP045
     generate: Annotated[Optional[int], typer.Option("--generate", help="procedural suites: N tasks per cell")] = None,  # noqa: UP045
@@ -111,8 +156,6 @@ def bench_gsr(
     from robosr.bench.runner import run_benchmark
     from robosr.errors import ConfigError
 
-    if generate is not None and configs is not None:
-        raise ConfigError("give either --configs or --generate, not both")
     if env not in ("symbolic", "ros"):
         raise ConfigError(f"--env must be symbolic or ros, got {env!r}")
     if env == "ros" and workers != 1:
@@ -121,32 +164,17 @@ def bench_gsr(
         from robosr.ros.rclpy_transport import reexec_in_netns
 
         reexec_in_netns()  # DDS traffic stays inside a loopback-only network namespace
-    if generate is not None:
-        if generate < 1:
-            raise ConfigError(f"--generate needs N >= 1 tasks per cell, got {generate}")
-        try:
-            from robosr.tasks.generate import generate_tasks
-        except ModuleNotFoundError as exc:
-            raise ConfigError(f"procedural task generation is not available in this build ({exc})") from None
-        tasks = generate_tasks(generate, seed)
-    else:
-        from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
-
-        tasks = load_gsr_tasks(configs if configs is not None else sample_configs_path())
-    shown = read_instructions(instructions) if instructions is not None else None
-    if shown:
-        numbers = {t.number for t in tasks}
-        unknown = sorted(set(shown) - numbers)
-        if unknown:
-            typer.echo(f"warning: --instructions names config(s) not in this run: {unknown[:10]}", err=True)
+    tasks, shown = select_tasks(configs, generate, seed, instructions)
     options = coerce_options(agent, agent_option or [])
     corruptor = observation_model(observe, noise_rate, noise)
     if corruptor is not None and env == "ros":
         raise ConfigError(f"--observe {observe} runs on the symbolic environment only (--env symbolic)")
     if out is None:
+        from robosr.agents.base import agent_class
+
         tag = f"gen{generate}-" if generate is not None else ""
         noisy = "" if corruptor is None else f"noise{noise_rate:g}-" if observe == "corrupted" else f"{noise}-"
-        out = Path("runs") / f"{agent}-{mode}-{tag}{noisy}seed{seed}"
+        out = Path("runs") / f"{agent_class(agent).name}-{mode}-{tag}{noisy}seed{seed}"
     errors = 0
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TextColumn("{task.fields[status]}"), transient=False) as progress:
@@ -173,12 +201,12 @@ def bench_gsr(
             from robosr.ros.harness import run_ros_benchmark
 
             summary = run_ros_benchmark(tasks, agent, options, mode=mode, seed=seed, out_dir=out, instructions=shown,
-                                        max_steps=max_steps, transport=transport, on_episode=on_episode, plots=plots,
-                                        profile=profile)
+                                        max_steps=max_steps, transport=transport, on_episode=on_episode,
+                                        plots=plots_available(plots), profile=profile)
         else:
             summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
                                     instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
-                                    on_episode=on_episode, plots=plots, profile=profile,
+                                    on_episode=on_episode, plots=plots_available(plots), profile=profile,
                                     observe=corruptor)
     typer.echo(table_document([summary]))
     if errors:

@@ -34,7 +34,8 @@ def _root(version: bool = typer.Option(False, "--version", is_eager=True, callba
     """Robot task reasoning over structured scene graphs."""
 
 
-for _module in ("gsr_tools", "bench", "data", "train", "view", "agents", "ros", "perceive", "domains", "experiment"):
+# offline joins the bench and data groups: keep it after them
+for _module in ("gsr_tools", "bench", "data", "train", "view", "agents", "ros", "perceive", "domains", "experiment", "offline"):
     try:
         _mod = __import__(f"robosr.cli.{_module}", fromlist=["register"])
     except ModuleNotFoundError as _exc:  # a sub-package not present in this build
