@@ -121,3 +121,7 @@ class FrameError(PerceptionError):
 
 class DomainError(SchemaError):
     """A declarative domain or domain task file is malformed (names the file, the path and what was expected)."""
+
+
+class MissingDependencyError(ConfigError):
+    """An optional extra this command needs is not installed; the message names the extra to install."""

@@ -225,6 +225,9 @@ def write_plots(out: Path, summary: dict[str, Any]) -> list[Path]:
     Colours are fixed per series and failure category (:mod:`robosr.bench.palette`), so plots of
     different runs can be compared side by side; legends sit outside the bars.
     """
+    from robosr.extras import require
+
+    require("bench", "writing benchmark plots", ("matplotlib",))
     import matplotlib
 
     matplotlib.use("Agg")

@@ -46,6 +46,9 @@ def _print(report) -> None:  # type: ignore[no-untyped-def]
 def sft_cmd(config: ConfigOpt, dry_run: DryOpt = False, world_size: WorldOpt = None, data: DataOpt = None,
             output_dir: OutOpt = None) -> None:
     """Stage 1: LoRA SFT with trl's SFTTrainer (loss on the assistant answer only)."""
+    from robosr.extras import require
+
+    require("training", "robosr train sft")
     from robosr.training import sft
 
     recipe = _recipe(config, data, output_dir)
@@ -56,6 +59,9 @@ def sft_cmd(config: ConfigOpt, dry_run: DryOpt = False, world_size: WorldOpt = N
 def grpo_cmd(config: ConfigOpt, dry_run: DryOpt = False, world_size: WorldOpt = None, data: DataOpt = None,
              output_dir: OutOpt = None) -> None:
     """Stage 2: GRPO from the SFT adapter with R = λ1·R_S + λ2·R_G + λ3·R_T."""
+    from robosr.extras import require
+
+    require("training", "robosr train grpo")
     from robosr.training import grpo
 
     recipe = _recipe(config, data, output_dir)
@@ -95,6 +101,9 @@ def demo_cmd(
 ) -> None:
     """CPU miniature: data, base, SFT, a few GRPO steps, closed-loop evaluation of the `model` agent."""
     from robosr.errors import ConfigError
+    from robosr.extras import require
+
+    require("training", "robosr train demo")
     from robosr.training.demo import Base, DemoOptions, TokenizerKind, run_demo
 
     try:

@@ -223,6 +223,9 @@ def load_manifest(out: Path) -> dict[str, Any] | None:
 def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine | str = Engine.LOCAL,
           jsonl: bool = False, progress: Callable[[int, int], None] | None = None) -> BuildSummary:
     """Build (or resume) the dataset of ``cfg`` under ``out``."""
+    from robosr.extras import require
+
+    require("data", "building a dataset", ("pyarrow",))
     cfg.validate()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -142,6 +142,9 @@ def render_card(config: dict[str, Any], stats: dict[str, Any], extra: dict[str, 
 
 def iter_rows(out: Path, columns: list[str] | None = None) -> Iterator[dict[str, Any]]:
     """Rows of a built dataset, shard by shard (bounded memory)."""
+    from robosr.extras import require
+
+    require("data", "reading a dataset", ("pyarrow",))
     import pyarrow.parquet as pq
 
     for f in sorted((out / "data").glob("shard-*.parquet")):

@@ -288,6 +288,9 @@ def _verify_shard(args: tuple[str, float]) -> tuple[VerifyReport, dict[str, set[
 
 def verify_dataset(out: str | Path, *, sample_rate: float = 1.0, workers: int = 1) -> VerifyReport:
     """Verify every (or a hashed ``sample_rate`` share of) sample of the dataset under ``out``."""
+    from robosr.extras import require
+
+    require("data", "verifying a dataset", ("pyarrow",))
     out = Path(out)
     files = sorted(str(f) for f in (out / "data").glob("shard-*.parquet"))
     if not files:
