@@ -1,4 +1,4 @@
-"""Core commands: ``gsr import``, ``plan``, ``validate``, ``schema``."""
+"""Core commands: ``gsr import|scene|generate``, ``plan``, ``validate``, ``schema``."""
 
 from __future__ import annotations
 
@@ -32,6 +32,39 @@ def gsr_import(
     tasks = load_gsr_tasks(configs)
     n = save_tasks(tasks, out)
     typer.echo(f"wrote {n} tasks to {out}")
+
+
+@gsr_app.command("scene")
+def gsr_scene(
+    configs: Annotated[Optional[Path], typer.Argument(help="saved_configs.yaml (default: the bundled sample)")] = None,  # noqa: UP045
+    number: Annotated[int, typer.Option("--number", "-n", help="config number")] = 1,
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="file to write (default: print)")] = None,  # noqa: UP045
+    wire: Annotated[bool, typer.Option("--wire", help="GSR wire JSON {nodes, edges} instead of robosr JSON")] = False,
+) -> None:
+    """Write the initial scene graph of one config (robosr JSON, or GSR wire JSON) — e.g. for 'robosr validate'."""
+    from robosr.errors import ConfigError
+    from robosr.fsio import atomic_write_text
+    from robosr.schema.jsonio import dumps
+    from robosr.schema.wire import to_wire
+    from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+
+    path = configs if configs is not None else sample_configs_path()
+    tasks = load_gsr_tasks(path)
+    chosen = [t for t in tasks if t.number == number]
+    if not chosen:
+        known = ", ".join(str(t.number) for t in tasks[:20]) + (" ..." if len(tasks) > 20 else "")
+        raise ConfigError(f"--number {number}: no config with that number in {path} (it has {known})")
+    graph = chosen[0].graph
+    if wire:
+        nodes, edges = to_wire(graph)
+        text = json.dumps({"nodes": nodes, "edges": edges}, indent=2, ensure_ascii=False)
+    else:
+        text = dumps(graph, indent=2)
+    if out is None:
+        typer.echo(text)
+        return
+    atomic_write_text(out, text + "\n")
+    typer.echo(f"wrote config {number}'s scene ({len(graph.nodes)} nodes, {len(graph.edges)} edges) to {out}")
 
 
 @gsr_app.command("generate")
