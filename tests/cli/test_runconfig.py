@@ -58,3 +58,17 @@ def test_data_build_run_config(tmp_path: Path, capsys: pytest.CaptureFixture[str
     cfg.write_text("presett: smoke\n")
     assert main(["data", "build", "--run-config", str(cfg)]) == 2
     assert "unknown key 'presett'" in capsys.readouterr().err
+
+
+def test_json_values_and_scene_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = tmp_path / "d.yaml"
+    cfg.write_text(f"out: {tmp_path / 'ds'}\nsource: [{{name: nosuchsource}}]\n")
+    assert main(["data", "build", "--run-config", str(cfg)]) == 2  # the mapping reached the source parser as JSON
+    assert "nosuchsource" in capsys.readouterr().err
+    scene = tmp_path / "scene.json"
+    assert main(["gsr", "scene", "--number", "131", "--wire", "--out", str(scene)]) == 0
+    doc = json.loads(scene.read_text())
+    assert set(doc) == {"nodes", "edges"} and "table" in doc["nodes"]
+    assert main(["validate", str(scene)]) == 0
+    assert main(["gsr", "scene", "--number", "2"]) == 2
+    assert "it has 1, 18, 59" in capsys.readouterr().err

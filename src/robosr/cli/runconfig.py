@@ -6,7 +6,10 @@ callback loads it into click's ``Context.default_map`` before any other option
 is read, so click itself converts and validates every value exactly as if it
 had been typed, and a flag given on the command line wins over the file.  An
 unknown key is an error that names it.  A repeatable option takes a list, and
-``agent_option`` (``-O``) also takes a mapping (``{model: Qwen/Qwen3-8B}``).
+a ``key=value`` one such as ``agent_option`` (``-O``) also takes a mapping
+(``{model: Qwen/Qwen3-8B}``); mappings and lists inside values are passed on as
+JSON text (``source: [{name: virtualhome, root: /data/vh}]``).  Relative paths
+are relative to the working directory, as on the command line.
 
 Example (``run.yaml``)::
 
@@ -18,12 +21,26 @@ Example (``run.yaml``)::
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import typer
 
 RUN_CONFIG_HELP = "YAML file of this command's options (flags given here override it)"
+
+
+def _scalar(x: Any) -> str:
+    if x is None:
+        return "null"
+    if isinstance(x, bool):
+        return str(x).lower()
+    return json.dumps(x) if isinstance(x, (dict, list)) else str(x)
+
+
+def _text(x: Any) -> Any:
+    """Mappings and lists inside a value travel as JSON text (e.g. ``data build --source``)."""
+    return json.dumps(x) if isinstance(x, (dict, list)) else x
 
 
 def _load(ctx: typer.Context, param: typer.CallbackParam, value: Path | None) -> Path | None:
@@ -53,11 +70,14 @@ def _load(ctx: typer.Context, param: typer.CallbackParam, value: Path | None) ->
             raise ConfigError(f"--run-config {value}: unknown key {key!r} for '{ctx.command_path}'; "
                               f"known: {', '.join(sorted(params))}")
         if getattr(target, "multiple", False):
-            if isinstance(v, dict):
-                v = [f"{k}={'null' if x is None else str(x).lower() if isinstance(x, bool) else x}"
-                     for k, x in v.items()]
-            elif not isinstance(v, list):
-                v = [v]
+            if isinstance(v, dict):  # {key: value} for a repeatable key=value option such as -O
+                v = [f"{k}={_scalar(x)}" for k, x in v.items()]
+            elif isinstance(v, list):
+                v = [_text(x) for x in v]
+            else:
+                v = [_text(v)]
+        else:
+            v = _text(v)
         defaults[name] = v
     ctx.default_map = {**(ctx.default_map or {}), **defaults}
     return value
