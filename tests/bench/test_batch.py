@@ -45,10 +45,11 @@ def _episodes(path: Path) -> list[dict[str, Any]]:
     return [{k: v for k, v in json.loads(ln).items() if k not in timing} for ln in path.read_text().splitlines()]
 
 
-@pytest.mark.parametrize(("mode", "blunder"), [("reference", False), ("feedback", True), ("perturb", True)])
+@pytest.mark.parametrize(("mode", "blunder", "profile"), [("reference", False, "gsr"), ("feedback", True, "robosr"),
+                                                     ("perturb", True, "gsr")])
 def test_rounds_equal_a_live_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
-                                 mode: str, blunder: bool) -> None:
-    flags = ["--agent", "llm", "-O", "model=scripted", "--mode", mode, "--seed", "2"]
+                                 mode: str, blunder: bool, profile: str) -> None:
+    flags = ["--agent", "llm", "-O", "model=scripted", "--mode", mode, "--profile", profile, "--seed", "2"]
     live = tmp_path / "live"
     with monkeypatch.context() as m:
         m.setattr(LLMAgent, "complete", lambda self, msgs: responder(msgs, blunder=blunder))

@@ -42,8 +42,8 @@ from robosr.agents.base import Agent, agent_config
 from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_to_json
-from robosr.bench.runner import DEFAULT_MAX_STEPS, run_episode, with_instructions
-from robosr.errors import ConfigError, SchemaError
+from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile, run_episode, with_instructions
+from robosr.errors import ConfigError, InfrastructureError, SchemaError
 from robosr.fsio import append_jsonl, atomic_write_json, atomic_write_text
 
 if TYPE_CHECKING:
@@ -143,7 +143,8 @@ def request_body(agent: Agent, messages: list[dict[str, Any]]) -> dict[str, Any]
 
 
 def replay_episode(task: Task, agent: Agent, replies: Sequence[str], *, mode: Mode, seed: int, max_steps: int,
-                   instruction: str | None, perturb_probability: float) -> EpisodeRecord | Request:
+                   instruction: str | None, perturb_probability: float,
+                   profile: str | None = None) -> EpisodeRecord | Request:
     """Run ``task`` from the start with ``replies`` as the agent's model; the record, or the next request."""
     if not callable(getattr(agent, "complete", None)):
         raise ConfigError(f"agent {agent.name!r} has no complete(messages) method; the batch protocol drives "
@@ -155,7 +156,7 @@ def replay_episode(task: Task, agent: Agent, replies: Sequence[str], *, mode: Mo
         raise ConfigError(f"agent {agent.name!r}: cannot replace its complete() (a __slots__ class?)") from None
     try:
         return run_episode(task, agent, mode=mode, seed=seed, max_steps=max_steps, instruction=instruction,
-                           perturb_probability=perturb_probability)
+                           perturb_probability=perturb_probability, profile=profile)
     except PendingReply as pending:
         return Request(task.id, pending.call, request_body(agent, pending.messages))
     finally:
@@ -209,7 +210,7 @@ def _by_episode(replies: Mapping[str, str]) -> dict[str, list[str]]:
 def start_batch(tasks: Sequence[Task], agent: str, options: Mapping[str, Any] | None = None, *,
                 out_dir: str | Path, mode: Mode | str = Mode.REFERENCE, seed: int = 0, max_steps: int | None = None,
                 instructions: Mapping[int, str] | None = None, perturb_probability: float = DEFAULT_PROBABILITY,
-                plots: bool = False) -> RoundReport:
+                plots: bool = False, profile: str | None = None) -> RoundReport:
     """Pin a batch run in ``out_dir`` and write its pending requests (a folder that holds this run resumes)."""
     from robosr.tasks.task import save_tasks
 
@@ -217,6 +218,7 @@ def start_batch(tasks: Sequence[Task], agent: str, options: Mapping[str, Any] | 
         mode = Mode(mode)
     except ValueError:
         raise ConfigError(f"unknown mode {mode!r}; expected one of {[m.value for m in Mode]}") from None
+    prof = resolve_profile(mode, profile)
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
     cfg = agent_config(agent, options)
     if not callable(getattr(cfg.build(), "complete", None)):
@@ -229,7 +231,7 @@ def start_batch(tasks: Sequence[Task], agent: str, options: Mapping[str, Any] | 
         raise ConfigError(f"task ids may not contain {_SEP!r} (it separates the call number in custom_id)")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config(agent, dataclasses.asdict(cfg), mode, seed, budget, perturb_probability, instructions)
+    config = run_config(agent, dataclasses.asdict(cfg), mode, seed, budget, perturb_probability, instructions, prof)
     shown = {str(k): v for k, v in sorted(instructions.items())} if instructions else None
     if (out / STATE_FILE).exists():
         state = _state(out)
@@ -260,7 +262,7 @@ def advance(out_dir: str | Path, *, plots: bool = False, new_replies: int = 0) -
     instructions = {int(k): v for k, v in state["instructions"].items()} if state["instructions"] else None
     replies = _by_episode(_replies(out))
     episodes_path = out / EPISODES
-    done = {r.task_id: r for r in load_episodes(episodes_path) if r.seed == run["seed"]}
+    done = {r.task_id: r for r in load_episodes(episodes_path) if r.seed == run["seed"] and r.finished}
     cfg = agent_config(run["agent"], run["options"])
     mode = Mode(run["mode"])
     pending: list[Request] = []
@@ -269,9 +271,11 @@ def advance(out_dir: str | Path, *, plots: bool = False, new_replies: int = 0) -
             continue
         res = replay_episode(task, cfg.build(), replies.get(task.id, []), mode=mode, seed=run["seed"],
                              max_steps=run["max_steps"], instruction=shown,
-                             perturb_probability=run["perturb_probability"])
+                             perturb_probability=run["perturb_probability"], profile=run["profile"])
         if isinstance(res, Request):
             pending.append(res)
+        elif not res.finished:  # the machinery failed (not the replies): say so rather than loop
+            raise InfrastructureError(f"episode {task.id} could not be replayed: {res.error}")
         else:
             append_jsonl(episodes_path, episode_to_json(res))
             done[task.id] = res

@@ -48,6 +48,7 @@ def bench_export(
     configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml (default: bundled sample)")] = None,  # noqa: UP045
     generate: Annotated[Optional[int], typer.Option("--generate", help="procedural suites: N tasks per cell")] = None,  # noqa: UP045
     mode: Annotated[str, typer.Option("--mode", help="reference | feedback | perturb")] = "reference",
+    profile: Annotated[Optional[str], typer.Option("--profile", help="semantics: gsr | robosr (reference mode is always gsr; the other modes default to robosr)")] = None,  # noqa: UP045
     seed: Annotated[int, typer.Option("--seed", help="episode seed (perturbations; task generation)")] = 0,
     max_steps: Annotated[Optional[int], typer.Option("--max-steps", help="step budget (default per mode: 14/20/28)")] = None,  # noqa: UP045
     instructions: Annotated[Optional[Path], typer.Option("--instructions", help="JSON: config number -> instruction shown")] = None,  # noqa: UP045
@@ -61,7 +62,8 @@ def bench_export(
 
     tasks, shown = select_tasks(configs, generate, seed, instructions)
     rep = start_batch(tasks, agent, coerce_options(agent, agent_option or []), out_dir=out, mode=mode, seed=seed,
-                      max_steps=max_steps, instructions=shown, perturb_probability=perturb_p, plots=_plots(True))
+                      max_steps=max_steps, instructions=shown, perturb_probability=perturb_p, plots=_plots(True),
+                      profile=profile)
     _report(rep)
 
 
