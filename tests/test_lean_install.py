@@ -41,6 +41,7 @@ def test_bench_gsr_prints_tables_and_skips_plots(tmp_path: Path) -> None:
     run = tmp_path / "run"
     assert json.loads((run / "summary.json").read_text())["overall"]["n"] == 9
     assert (run / "table.md").exists() and not list(run.glob("*.png"))
+    assert lean(tmp_path, "view", "run").returncode == 0 and (run / "report.html").exists()  # the viewer is core
 
 
 @pytest.mark.parametrize(("argv", "extra"), [
@@ -48,6 +49,8 @@ def test_bench_gsr_prints_tables_and_skips_plots(tmp_path: Path) -> None:
     (("data", "show", "ds"), "data"),
     (("train", "sft", "--config", "tiny_sft", "--dry-run"), "training"),
     (("plan", "--engine", "fd", "--number", "1"), "planning"),
+    (("draw", "--configs", str(ROOT / "src/robosr/tasks/gsr/data/saved_configs_sample.yaml"), "--number", "180",
+      "--out", "scene.png"), "bench"),
 ])
 def test_commands_name_their_extra(tmp_path: Path, argv: tuple[str, ...], extra: str) -> None:
     proc = lean(tmp_path, *argv)
