@@ -118,6 +118,12 @@ def test_import_formats_partial_rounds_and_errors(tmp_path: Path, capsys: pytest
                                "error": None}) + "\n")
     assert main(["bench", "import", str(batch), str(bad)]) == 2
     assert "HTTP 429; regenerate it" in capsys.readouterr().err
+    # a reply line torn by a crash is dropped; importing the file again restores it
+    with (batch / "replies.jsonl").open("a") as f:
+        f.write('{"custom_id": "' + second["custom_id"] + '", "rep')
+    assert main(["bench", "import", str(batch), str(out1), "--no-plots"]) == 0
+    assert "8 open episode(s)" in capsys.readouterr().out
+    assert (batch / "replies.jsonl").read_text().count("\n") == 1
     # re-exporting with the same flags resumes; other flags are refused
     assert main(["bench", "export", "--agent", "llm", "-O", "model=m", "-O", "temperature=0", "--out", str(batch)]) == 0
     assert "8 open episode(s)" in capsys.readouterr().out

@@ -185,10 +185,18 @@ def _replies(out: Path) -> dict[str, str]:
     if not p.exists():
         return {}
     got: dict[str, str] = {}
-    for line in p.read_text(encoding="utf-8").splitlines():
-        if line.strip():
+    lines = p.read_text(encoding="utf-8").splitlines()
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
             doc = json.loads(line)
-            got[doc["custom_id"]] = doc["reply"]
+        except json.JSONDecodeError as exc:
+            if i == len(lines) - 1:  # torn by a crash mid-append: drop it, importing the file again restores it
+                atomic_write_text(p, "".join(ln + "\n" for ln in lines[:i]))
+                break
+            raise SchemaError(f"not valid JSON: {exc}", path=f"{p}:{i + 1}") from None
+        got[doc["custom_id"]] = doc["reply"]
     return got
 
 
