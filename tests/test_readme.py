@@ -77,6 +77,10 @@ SKIPPED = {
         "it is this test suite; test_readme_test_command_is_what_ci_runs checks it against .ci/run",
     "robosr bench gsr --agent llm -O base_url=http://127.0.0.1:8000/v1 -O model=Qwen/Qwen3-8B --out runs/qwen3":
         "needs an OpenAI-compatible server; tests/agents/test_llm.py runs the agent against a local fake one",
+    "robosr bench gsr --agent llm -O model=Qwen/Qwen3-8B --out runs/qwen3-gsr":
+        "needs an OpenAI-compatible server; tests/agents/test_llm.py runs the agent against a local fake one",
+    "robosr bench gsr --agent llm -O model=smollm2 -O sampling=local --mode feedback --out runs/smol":
+        "needs an OpenAI-compatible server; tests/agents/test_llm.py runs the agent against a local fake one",
     "robosr view runs/planner --serve --port 8765": "serves the report until interrupted",
     "robosr draw graph.json --rgb rgb.png --masks masks.png --out overlay.png":
         "needs a perception capture (graph.json, rgb.png, masks.png); tests/viewer covers draw",

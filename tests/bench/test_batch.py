@@ -72,7 +72,7 @@ def test_rounds_equal_a_live_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         assert main(["bench", "import", str(batch), str(replies), "--no-plots"]) == 0
         assert rounds < 40
     out = capsys.readouterr().out
-    assert f"all 9 episodes ended after round {rounds + 1}" in out and "| llm:scripted |" in out
+    assert f"all 9 episodes ended after round {rounds + 1}" in out and "| llm:scripted" in out
     assert rounds >= 3
     got, want = (json.loads((d / "summary.json").read_text()) for d in (batch, live))
     assert _strip(got) == _strip(want)
@@ -97,11 +97,14 @@ def test_import_formats_partial_rounds_and_errors(tmp_path: Path, capsys: pytest
     # OpenAI Batch API output for one request; the other eight stay pending
     out1 = tmp_path / "out1.jsonl"
     out1.write_text(json.dumps({"id": "r1", "custom_id": first["custom_id"], "error": None, "response": {
-        "status_code": 200, "body": {"choices": [{"message": {"role": "assistant", "content": "Action: END"}}]}}})
+        "status_code": 200, "body": {"choices": [{"message": {"role": "assistant", "content": "Action: END"}}],
+                                     "usage": {"prompt_tokens": 812, "completion_tokens": 5, "total_tokens": 817}}}})
         + "\n")
     assert main(["bench", "import", str(batch), str(out1), "--no-plots"]) == 0
     text = capsys.readouterr().out
     assert "round 2: 8 open episode(s), 1/9 ended, 1 new replies" in text
+    ended = json.loads((batch / "episodes.jsonl").read_text())
+    assert ended["steps"][0]["usage"] == {"prompt_tokens": 812, "completion_tokens": 5}  # as a live call records it
     assert main(["bench", "import", str(batch), str(out1), "--no-plots"]) == 0  # the same file again: harmless
     assert "round 2: 8 open episode(s), 1/9 ended" in capsys.readouterr().out
     bad = tmp_path / "bad.jsonl"

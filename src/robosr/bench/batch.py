@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from robosr.agents.base import Agent, agent_config
+from robosr.agents.endpoint import TokenUsage
 from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_to_json
@@ -106,10 +107,26 @@ class RoundReport:
         return not self.requests
 
 
-class _Replay:
-    """Stands in for an agent's ``complete``: recorded replies in order, then :class:`PendingReply`."""
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """A recorded reply and the tokens the batch service reported for it (``None``: not reported)."""
 
-    def __init__(self, replies: Sequence[str]) -> None:
+    text: str
+    usage: TokenUsage | None = None
+
+    def to_json(self, custom_id: str) -> dict[str, Any]:
+        doc: dict[str, Any] = {"custom_id": custom_id, "reply": self.text}
+        if self.usage is not None:
+            doc["usage"] = self.usage.to_json()
+        return doc
+
+
+class _Replay:
+    """Stands in for an agent's ``complete``: recorded replies in order (their token usage set as the
+    agent's ``last_usage``, as a live call would), then :class:`PendingReply`."""
+
+    def __init__(self, agent: Agent, replies: Sequence[Reply]) -> None:
+        self.agent = agent
         self.replies = replies
         self.calls = 0
 
@@ -117,20 +134,25 @@ class _Replay:
         k = self.calls
         self.calls += 1
         if k < len(self.replies):
-            return self.replies[k]
+            if hasattr(self.agent, "last_usage") or self.replies[k].usage is not None:
+                self.agent.last_usage = self.replies[k].usage  # type: ignore[attr-defined]
+            return self.replies[k].text
         raise PendingReply(k, [dict(m) for m in messages])
 
 
 def request_body(agent: Agent, messages: list[dict[str, Any]]) -> dict[str, Any]:
-    """The chat-completions body the agent would send: its own ``request_body(messages)`` when it has one,
-    else the model and sampling fields of its ``config`` (``extra_body`` merged)."""
+    """The chat-completions body the agent would send: ``request_body(messages)`` of the agent or of its
+    ``config`` when there is one (the llm agent's: model, sampling preset, extra_body), else the model and
+    sampling fields of its ``config``."""
+    cfg = getattr(agent, "config", None)
     own = getattr(agent, "request_body", None)
+    if not callable(own):
+        own = getattr(cfg, "request_body", None)
     if callable(own):
         body = own(messages)
         if not isinstance(body, dict):
             raise ConfigError(f"agent {agent.name!r}: request_body() returned {type(body).__name__}, expected dict")
         return body
-    cfg = getattr(agent, "config", None)
     body = {"model": getattr(cfg, "model", "") or agent.name, "messages": messages}
     for key in ("temperature", "top_p", "max_tokens", "seed"):
         value = getattr(cfg, key, None)
@@ -142,14 +164,14 @@ def request_body(agent: Agent, messages: list[dict[str, Any]]) -> dict[str, Any]
     return body
 
 
-def replay_episode(task: Task, agent: Agent, replies: Sequence[str], *, mode: Mode, seed: int, max_steps: int,
+def replay_episode(task: Task, agent: Agent, replies: Sequence[Reply | str], *, mode: Mode, seed: int, max_steps: int,
                    instruction: str | None, perturb_probability: float,
                    profile: str | None = None) -> EpisodeRecord | Request:
     """Run ``task`` from the start with ``replies`` as the agent's model; the record, or the next request."""
     if not callable(getattr(agent, "complete", None)):
         raise ConfigError(f"agent {agent.name!r} has no complete(messages) method; the batch protocol drives "
                           "agents whose model calls go through it (llm, or a plug-in that defines it)")
-    replay = _Replay(replies)
+    replay = _Replay(agent, [r if isinstance(r, Reply) else Reply(r) for r in replies])
     try:
         agent.complete = replay  # type: ignore[attr-defined]  # the instance attribute shadows the method
     except AttributeError:
@@ -180,11 +202,11 @@ def _state(out: Path) -> dict[str, Any]:
     return doc
 
 
-def _replies(out: Path) -> dict[str, str]:
+def _replies(out: Path) -> dict[str, Reply]:
     p = out / REPLIES_FILE
     if not p.exists():
         return {}
-    got: dict[str, str] = {}
+    got: dict[str, Reply] = {}
     lines = p.read_text(encoding="utf-8").splitlines()
     for i, line in enumerate(lines):
         if not line.strip():
@@ -196,19 +218,20 @@ def _replies(out: Path) -> dict[str, str]:
                 atomic_write_text(p, "".join(ln + "\n" for ln in lines[:i]))
                 break
             raise SchemaError(f"not valid JSON: {exc}", path=f"{p}:{i + 1}") from None
-        got[doc["custom_id"]] = doc["reply"]
+        u = doc.get("usage")
+        got[doc["custom_id"]] = Reply(doc["reply"], TokenUsage(**u) if u else None)
     return got
 
 
-def _by_episode(replies: Mapping[str, str]) -> dict[str, list[str]]:
+def _by_episode(replies: Mapping[str, Reply]) -> dict[str, list[Reply]]:
     """``custom_id -> reply`` into per-episode lists (calls 0, 1, ... up to the first gap)."""
-    calls: dict[str, dict[int, str]] = {}
-    for cid, text in replies.items():
+    calls: dict[str, dict[int, Reply]] = {}
+    for cid, reply in replies.items():
         task_id, _, k = cid.rpartition(_SEP)
-        calls.setdefault(task_id, {})[int(k)] = text
-    out: dict[str, list[str]] = {}
+        calls.setdefault(task_id, {})[int(k)] = reply
+    out: dict[str, list[Reply]] = {}
     for task_id, by_call in calls.items():
-        seq: list[str] = []
+        seq: list[Reply] = []
         while len(seq) in by_call:
             seq.append(by_call[len(seq)])
         out[task_id] = seq
@@ -297,8 +320,9 @@ def advance(out_dir: str | Path, *, plots: bool = False, new_replies: int = 0) -
     return RoundReport(rnd, len(tasks), len(done), tuple(pending), path, new_replies)
 
 
-def read_reply_lines(path: Path) -> Iterable[tuple[str, str]]:
-    """``(custom_id, reply text)`` from ``{"custom_id", "reply"}`` lines or OpenAI Batch API output lines."""
+def read_reply_lines(path: Path) -> Iterable[tuple[str, Reply]]:
+    """``(custom_id, reply)`` from ``{"custom_id", "reply", "usage"?}`` lines or OpenAI Batch API output lines
+    (whose ``usage`` is kept)."""
     for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
         if not line.strip():
             continue
@@ -310,11 +334,14 @@ def read_reply_lines(path: Path) -> Iterable[tuple[str, str]]:
         if not isinstance(doc, dict) or not isinstance(doc.get("custom_id"), str):
             raise SchemaError("expected an object with a string 'custom_id'", path=where)
         cid = doc["custom_id"]
+        usage: Any = None
         if "reply" in doc:
-            extra = set(doc) - {"custom_id", "reply"}
+            extra = set(doc) - {"custom_id", "reply", "usage"}
             if extra:
-                raise SchemaError(f"unknown key(s) {sorted(extra)} (a reply line is {{custom_id, reply}})", path=where)
+                raise SchemaError(f"unknown key(s) {sorted(extra)} (a reply line is {{custom_id, reply, usage?}})",
+                                  path=where)
             text = doc["reply"]
+            usage = doc.get("usage")
         elif "response" in doc:  # OpenAI Batch API output: {id, custom_id, response: {status_code, body}, error}
             if doc.get("error") or not isinstance(doc["response"], dict):
                 raise SchemaError(f"request {cid!r} failed: {doc.get('error')!r}; regenerate it", path=where)
@@ -326,11 +353,23 @@ def read_reply_lines(path: Path) -> Iterable[tuple[str, str]]:
             except (KeyError, IndexError, TypeError):
                 raise SchemaError(f"request {cid!r}: no choices[0].message.content in the response body",
                                   path=where) from None
+            usage = resp["body"].get("usage")
         else:
             raise SchemaError("expected 'reply' (robosr) or 'response' (OpenAI Batch API output)", path=where)
         if not isinstance(text, str):
             raise SchemaError(f"reply of {cid!r} is {type(text).__name__}, expected a string", path=where)
-        yield cid, text
+        yield cid, Reply(text, _usage(usage, where))
+
+
+def _usage(doc: Any, where: str) -> TokenUsage | None:
+    if doc is None:
+        return None
+    if not isinstance(doc, dict):
+        raise SchemaError(f"usage must be an object, got {type(doc).__name__}", path=where)
+    try:
+        return TokenUsage(int(doc.get("prompt_tokens") or 0), int(doc.get("completion_tokens") or 0))
+    except (TypeError, ValueError):
+        raise SchemaError(f"usage {doc!r}: token counts must be integers", path=where) from None
 
 
 def import_replies(out_dir: str | Path, paths: Sequence[str | Path], *, plots: bool = False) -> RoundReport:
@@ -346,24 +385,24 @@ def import_replies(out_dir: str | Path, paths: Sequence[str | Path], *, plots: b
         return current
     wanted = {r.custom_id for r in current.requests}
     known = _replies(out)
-    fresh: dict[str, str] = {}
+    fresh: dict[str, Reply] = {}
     for p in paths:
-        for cid, text in read_reply_lines(Path(p)):
+        for cid, reply in read_reply_lines(Path(p)):
             if cid in known:
-                if known[cid] != text:
+                if known[cid].text != reply.text:
                     raise ConfigError(f"{p}: {cid!r} was already answered with another reply")
                 continue
             if cid not in wanted:
                 raise ConfigError(f"{p}: {cid!r} is not a pending request of {out} (round {state['round']})")
-            if cid in fresh and fresh[cid] != text:
+            if cid in fresh and fresh[cid].text != reply.text:
                 raise ConfigError(f"{p}: two different replies to {cid!r}")
-            fresh[cid] = text
-    for cid, text in fresh.items():
-        append_jsonl(out / REPLIES_FILE, {"custom_id": cid, "reply": text})
+            fresh[cid] = reply
+    for cid, reply in fresh.items():
+        append_jsonl(out / REPLIES_FILE, reply.to_json(cid))
     if fresh:
         atomic_write_json(out / STATE_FILE, {**state, "round": int(state["round"]) + 1})
     return advance(out, plots=plots, new_replies=len(fresh))
 
 
-__all__ = ["BATCH_FORMAT", "PendingReply", "Request", "RoundReport", "advance", "import_replies",
+__all__ = ["BATCH_FORMAT", "PendingReply", "Reply", "Request", "RoundReport", "advance", "import_replies",
            "read_reply_lines", "replay_episode", "request_body", "start_batch"]

@@ -40,7 +40,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from robosr.agents.base import AGENTS, Agent, agent_class, agent_config
+from robosr.agents.base import Agent, agent_class, agent_config
 from robosr.bench.perturb import DEFAULT_PROBABILITY
 from robosr.bench.records import EpisodeRecord, Mode, episode_from_json, episode_to_json
 from robosr.bench.resume import resume_episode

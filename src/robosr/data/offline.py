@@ -92,10 +92,10 @@ def score_responses(directory: str | Path, prompts: str | Path, responses: str |
     wanted = _prompt_ids(Path(prompts))
     wanted_set = set(wanted)
     replies: dict[str, str] = {}
-    for cid, text in read_reply_lines(Path(responses)):
+    for cid, reply in read_reply_lines(Path(responses)):
         if cid not in wanted_set:
             raise ConfigError(f"{responses}: {cid!r} is not a sample of {prompts}")
-        replies[cid] = text
+        replies[cid] = reply.text
     checker = Checker()
     by_type: dict[str, dict[str, Any]] = {}
     wrong: list[dict[str, str]] = []
