@@ -70,6 +70,7 @@ def test_readme_python_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
 # -- every README command, run verbatim --------------------------------------------------------
 # Commands that cannot run here (network, GPUs, hours, model weights), each with the reason; every
 # other command of the README's bash blocks runs as written, in README order, in one scratch folder.
+SAMPLE = "src/robosr/tasks/gsr/data/saved_configs_sample.yaml"
 SKIPPED = {
     'python3 -m venv .venv && . .venv/bin/activate && pip install -e ".[all]" && robosr bench gsr --agent interpreter':
         "creates a venv and installs from PyPI; its robosr command runs in test_readme_main_command_exists",
@@ -82,6 +83,15 @@ SKIPPED = {
     "robosr bench gsr --agent llm -O model=smollm2 -O sampling=local --mode feedback --out runs/smol":
         "needs an OpenAI-compatible server; tests/agents/test_llm.py runs the agent against a local fake one",
     "robosr view runs/planner --serve --port 8765": "serves the report until interrupted",
+    f"robosr ros sim --configs {SAMPLE}": "a node for a second terminal: it serves until stopped",
+    f"robosr ros agent --agent interpreter --configs {SAMPLE} --out runs/ros/episodes.jsonl":
+        "needs the simulator node of the line above running; bench gsr --env ros below runs both",
+    "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST robosr ros sim --transport rclpy --generate 2":
+        "a ROS 2 node for a second terminal: it serves until stopped",
+    "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST robosr ros agent --transport rclpy --agent planner --generate 2":
+        "needs the ROS 2 simulator node of the line above running",
+    "robosr bench gsr --agent planner --env ros --transport rclpy":
+        "needs a loopback-only network namespace (unshare) and the ros2 wheels; tests/ros covers it",
     "robosr draw graph.json --rgb rgb.png --masks masks.png --out overlay.png":
         "needs a perception capture (graph.json, rgb.png, masks.png); tests/viewer covers draw",
     "robosr data stats data/smoke --tokenizer TOKENIZER_DIR --plot lengths.png": "needs a local tokenizer directory",
