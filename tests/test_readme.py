@@ -83,6 +83,11 @@ SKIPPED = {
     "robosr bench gsr --agent llm -O model=smollm2 -O sampling=local --mode feedback --out runs/smol":
         "needs an OpenAI-compatible server; tests/agents/test_llm.py runs the agent against a local fake one",
     "robosr view runs/planner --serve --port 8765": "serves the report until interrupted",
+    **{cmd: "needs sorting.yaml and a task folder of the reader's own; tests/test_cli_domains.py runs these commands"
+       for cmd in ("robosr domain check sorting.yaml --tasks tasks/", "robosr plan --domain sorting.yaml --task tasks/",
+                   "robosr pddl --domain sorting.yaml --task tasks/ --out pddl/",
+                   "robosr bench domain --domain sorting.yaml --tasks tasks/ --agent planner --out runs/sorting",
+                   "robosr data build --domain sorting.yaml --tasks tasks/ --out data/sorting")},
     f"robosr ros sim --configs {SAMPLE}": "a node for a second terminal: it serves until stopped",
     f"robosr ros agent --agent interpreter --configs {SAMPLE} --out runs/ros/episodes.jsonl":
         "needs the simulator node of the line above running; bench gsr --env ros below runs both",
