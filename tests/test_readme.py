@@ -72,10 +72,6 @@ def test_readme_python_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
 # other command of the README's bash blocks runs as written, in README order, in one scratch folder.
 SAMPLE = "src/robosr/tasks/gsr/data/saved_configs_sample.yaml"
 SKIPPED = {
-    'python3 -m venv .venv && . .venv/bin/activate && pip install -e ".[all]" && robosr bench gsr --agent interpreter':
-        "creates a venv and installs from PyPI; its robosr command runs in test_readme_main_command_exists",
-    'python3 -m venv .venv && . .venv/bin/activate && pip install -e ".[all,dev]" && python -m pytest':
-        "it is this test suite; test_readme_test_command_is_what_ci_runs checks it against .ci/run",
     "robosr bench gsr --agent llm -O base_url=http://127.0.0.1:8000/v1 -O model=Qwen/Qwen3-8B --out runs/qwen3":
         "needs an OpenAI-compatible server; tests/agents/test_llm.py runs the agent against a local fake one",
     "robosr bench gsr --agent llm -O model=Qwen/Qwen3-8B --out runs/qwen3-gsr":
@@ -114,6 +110,9 @@ SKIPPED = {
     "--eval-per-cell 2": "about 40 minutes of CPU training, and the SmolLM2 weights package",
 }
 NEEDS = {"robosr plan --engine fd": "unified_planning"}
+# the set-up lines create a venv and install from PyPI; test_readme_main_command_exists runs their robosr
+# command and test_readme_test_command_is_what_ci_runs checks the test line against .ci/run
+SETUP = "python3 -m venv "
 
 
 def _commands() -> list[str]:
@@ -159,7 +158,7 @@ def test_readme_commands_run_verbatim(tmp_path: Path) -> None:
            "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
     ran = []
     for cmd in cmds:
-        if cmd in SKIPPED:
+        if cmd in SKIPPED or cmd.startswith(SETUP):
             continue
         module = NEEDS.get(cmd)
         if module and importlib.util.find_spec(module) is None:
