@@ -125,3 +125,5 @@ class DomainError(SchemaError):
 
 class FileAccessError(RobosrError):
     """A path cannot be written (or a folder made): it is a directory, sits under a file, or is not writable."""
+class MissingDependencyError(ConfigError):
+    """An optional extra this command needs is not installed; the message names the extra to install."""

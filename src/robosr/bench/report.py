@@ -16,6 +16,7 @@ from robosr.bench.metrics import CELL_ORDER, Failure, summarise
 from robosr.bench.records import EpisodeRecord
 from robosr.errors import RobosrError, SchemaError, VersionError
 from robosr.fsio import atomic_write_json, atomic_write_text
+from robosr.provenance import provenance
 from robosr.tasks.task import LEVEL_TITLES, LEVELS, SUITES
 from robosr.textio import load_json
 
@@ -36,13 +37,16 @@ def _agent_config(config: dict[str, Any]) -> Any:
 
 def run_label(config: dict[str, Any]) -> str:
     """``planner``; ``llm:<model>`` when the agent has a model option; the agent config's own
-    ``label()`` when it has one (the llm agent: model, prompt and sampling preset)."""
+    ``label()`` when it has one (the llm agent: model, prompt and sampling preset).  Plug-ins found by
+    module path or entry point are named by their config's ``name``."""
+    name = config.get("name", config["agent"])
     cfg = _agent_config(config)
     label = getattr(cfg, "label", None)
     if callable(label):
-        return f"{config['agent']}:{label()}"
+        return f"{name}:{label()}"
     model = config.get("options", {}).get("model")
-    return f"{config['agent']}:{model}" if model else str(config["agent"])
+    name = config.get("name", config["agent"])
+    return f"{name}:{model}" if model else str(name)
 
 
 def agent_settings(config: dict[str, Any]) -> dict[str, Any] | None:
@@ -105,6 +109,7 @@ def build_summary(records: Sequence[EpisodeRecord], config: dict[str, Any], *, w
             "episode_seconds": sum(r.seconds for r in records),
             "agent_seconds": sum(r.agent_seconds for r in records),
         },
+        "provenance": provenance(),
     }
 
 
@@ -260,6 +265,9 @@ def write_plots(out: Path, summary: dict[str, Any]) -> list[Path]:
     Colours are fixed per series and failure category (:mod:`robosr.bench.palette`), so plots of
     different runs can be compared side by side; legends sit outside the bars.
     """
+    from robosr.extras import require
+
+    require("bench", "writing benchmark plots", ("matplotlib",))
     import matplotlib
 
     matplotlib.use("Agg")

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
+
+from robosr.cli.runconfig import run_config_option
+
+if TYPE_CHECKING:
+    from robosr.tasks.task import Task
 
 bench_app = typer.Typer(help="Closed-loop benchmark of agents on GSR-bench tasks.", no_args_is_help=True)
 
@@ -17,12 +22,13 @@ def register(app: typer.Typer) -> None:
 
 def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
     """``key=value`` strings -> typed options of the agent's config dataclass."""
-    from robosr.agents.base import AGENTS, _load_builtin_agents
+    from robosr.agents.base import agent_class
     from robosr.errors import ConfigError
 
-    _load_builtin_agents()
-    cls = AGENTS.get(agent)
-    fields = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    cls = agent_class(agent)
+    # annotations are strings under 'from __future__ import annotations', types otherwise (plug-ins)
+    fields = {f.name: f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+              for f in dataclasses.fields(cls)}
     out: dict[str, Any] = {}
     for pair in pairs:
         key, sep, raw = pair.partition("=")
@@ -75,50 +81,26 @@ def read_instructions(path: Path) -> dict[int, str]:
     return out
 
 
-@bench_app.command("gsr")
-def bench_gsr(
-    agent: Annotated[str, typer.Option("--agent", "-a", help="registered agent: planner, interpreter, llm, random, ...")],
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="run folder (episodes.jsonl, summary.json, table.md); default runs/<agent>-<mode>-seed<S>")] = None,  # noqa: UP045
-    configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml (default: bundled sample)")] = None,  # noqa: UP045
-    generate: Annotated[Optional[int], typer.Option("--generate", help="procedural suites: N tasks per cell")] = None,  # noqa: UP045
-    mode: Annotated[str, typer.Option("--mode", help="reference | feedback | perturb")] = "reference",
-    profile: Annotated[Optional[str], typer.Option("--profile", help="semantics: gsr (the benchmark's code, bug for bug) | robosr (principled rules); reference mode is always gsr, the other modes default to robosr")] = None,  # noqa: UP045
-    seed: Annotated[int, typer.Option("--seed", help="episode seed (perturbations; task generation)")] = 0,
-    workers: Annotated[int, typer.Option("--workers", "-j", help="worker processes")] = 1,
-    max_steps: Annotated[Optional[int], typer.Option("--max-steps", help="step budget (default per mode: 14/20/28)")] = None,  # noqa: UP045
-    instructions: Annotated[Optional[Path], typer.Option("--instructions", help="JSON: config number -> instruction shown")] = None,  # noqa: UP045
-    agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable); 'robosr agents' lists every agent's options, e.g. llm: model, base_url, sampling=gsr|local|api|none, prompt, few_shot, timeout, deadline")] = None,  # noqa: UP045
-    perturb_p: Annotated[float, typer.Option("--perturb-p", help="perturbation probability per turn")] = 0.3,
-    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
-    env: Annotated[str, typer.Option("--env", help="symbolic (in-process world model) | ros (simulator node + agent over ROS topics)")] = "symbolic",
-    transport: Annotated[str, typer.Option("--transport", help="with --env ros: rosbridge | rclpy")] = "rosbridge",
-    observe: Annotated[str, typer.Option("--observe", help="true (= symbolic) | corrupted | perception: the agent sees the true graph, one damaged by the data engine's noise model, or the belief graph perceived from rendered RGB-D frames (the world and scores stay true)")] = "true",
-    noise_rate: Annotated[float, typer.Option("--noise-rate", help="with --observe corrupted: share of location edges damaged per observation; objects renamed/missing with probability R/4")] = 0.2,
-    noise: Annotated[str, typer.Option("--noise", help="with --observe perception: clean | moderate | heavy (rendered RGB-D noise, documented in robosr.sim.noise)")] = "moderate",
-) -> None:
-    """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
+def plots_available(plots: bool) -> bool:
+    """``plots``, unless matplotlib is missing: then one note on stderr, and the tables are written anyway."""
+    if not plots:
+        return False
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        typer.echo("note: matplotlib is not installed, so no plots are written (pip install 'robosr[bench]')",
+                   err=True)
+        return False
+    return True
 
-    Episodes cut short by the infrastructure (endpoint down, timeouts) are not scored: they are reported
-    as unfinished, re-run by the same command, and the exit code is 3 while any remain. An endpoint that
-    rejects the request (HTTP 400/401/403/404) stops the run with a one-line error (exit 2)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from robosr.bench.corrupt import observation_model
-    from robosr.bench.records import EpisodeRecord
-    from robosr.bench.report import incomplete_line, table_document
-    from robosr.bench.runner import run_benchmark
+def select_tasks(configs: Path | None, generate: int | None, seed: int,
+                 instructions: Path | None) -> tuple[list[Task], dict[int, str] | None]:
+    """The run's tasks (``--configs`` or ``--generate``; the bundled sample by default) and shown instructions."""
     from robosr.errors import ConfigError
 
     if generate is not None and configs is not None:
         raise ConfigError("give either --configs or --generate, not both")
-    if env not in ("symbolic", "ros"):
-        raise ConfigError(f"--env must be symbolic or ros, got {env!r}")
-    if env == "ros" and workers != 1:
-        raise ConfigError("--env ros drives one simulator node: --workers must be 1")
-    if env == "ros" and transport == "rclpy":
-        from robosr.ros.rclpy_transport import reexec_in_netns
-
-        reexec_in_netns()  # DDS traffic stays inside a loopback-only network namespace
     if generate is not None:
         if generate < 1:
             raise ConfigError(f"--generate needs N >= 1 tasks per cell, got {generate}")
@@ -137,14 +119,63 @@ def bench_gsr(
         unknown = sorted(set(shown) - numbers)
         if unknown:
             typer.echo(f"warning: --instructions names config(s) not in this run: {unknown[:10]}", err=True)
+    return list(tasks), shown
+
+
+@bench_app.command("gsr")
+def bench_gsr(
+    agent: Annotated[str, typer.Option("--agent", "-a", help="agent: planner, interpreter, llm, random, noop, model, an entry point of 'robosr.agents', or my_pkg.agents:MyAgentConfig")],
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="run folder (episodes.jsonl, summary.json, table.md); default runs/<agent>-<mode>-seed<S>")] = None,  # noqa: UP045
+    configs: Annotated[Optional[Path], typer.Option("--configs", help="saved_configs.yaml (default: bundled sample)")] = None,  # noqa: UP045
+    generate: Annotated[Optional[int], typer.Option("--generate", help="procedural suites: N tasks per cell")] = None,  # noqa: UP045
+    mode: Annotated[str, typer.Option("--mode", help="reference | feedback | perturb")] = "reference",
+    profile: Annotated[Optional[str], typer.Option("--profile", help="semantics: gsr (the benchmark's code, bug for bug) | robosr (principled rules); reference mode is always gsr, the other modes default to robosr")] = None,  # noqa: UP045
+    seed: Annotated[int, typer.Option("--seed", help="episode seed (perturbations; task generation)")] = 0,
+    workers: Annotated[int, typer.Option("--workers", "-j", help="worker processes")] = 1,
+    max_steps: Annotated[Optional[int], typer.Option("--max-steps", help="step budget (default per mode: 14/20/28)")] = None,  # noqa: UP045
+    instructions: Annotated[Optional[Path], typer.Option("--instructions", help="JSON: config number -> instruction shown")] = None,  # noqa: UP045
+    agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable); 'robosr agents' lists every agent's options, e.g. llm: model, base_url, sampling=gsr|local|api|none, prompt, few_shot, timeout, deadline")] = None,  # noqa: UP045
+    perturb_p: Annotated[float, typer.Option("--perturb-p", help="perturbation probability per turn")] = 0.3,
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="write PNG plots (needs matplotlib)")] = True,
+    env: Annotated[str, typer.Option("--env", help="symbolic (in-process world model) | ros (simulator node + agent over ROS topics)")] = "symbolic",
+    transport: Annotated[str, typer.Option("--transport", help="with --env ros: rosbridge | rclpy")] = "rosbridge",
+    observe: Annotated[str, typer.Option("--observe", help="true (= symbolic) | corrupted | perception: the agent sees the true graph, one damaged by the data engine's noise model, or the belief graph perceived from rendered RGB-D frames (the world and scores stay true)")] = "true",
+    noise_rate: Annotated[float, typer.Option("--noise-rate", help="with --observe corrupted: share of location edges damaged per observation; objects renamed/missing with probability R/4")] = 0.2,
+    noise: Annotated[str, typer.Option("--noise", help="with --observe perception: clean | moderate | heavy (rendered RGB-D noise, documented in robosr.sim.noise)")] = "moderate",
+    run_config: Annotated[Optional[Path], run_config_option()] = None,  # noqa: UP045
+) -> None:
+    """Evaluate an agent closed-loop on GSR-bench configs or procedural suites; resumes from episodes.jsonl.
+
+    Episodes cut short by the infrastructure (endpoint down, timeouts) are not scored: they are reported
+    as unfinished, re-run by the same command, and the exit code is 3 while any remain. An endpoint that
+    rejects the request (HTTP 400/401/403/404) stops the run with a one-line error (exit 2)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from robosr.bench.corrupt import observation_model
+    from robosr.bench.records import EpisodeRecord
+    from robosr.bench.report import incomplete_line, table_document
+    from robosr.bench.runner import run_benchmark
+    from robosr.errors import ConfigError
+
+    if env not in ("symbolic", "ros"):
+        raise ConfigError(f"--env must be symbolic or ros, got {env!r}")
+    if env == "ros" and workers != 1:
+        raise ConfigError("--env ros drives one simulator node: --workers must be 1")
+    if env == "ros" and transport == "rclpy":
+        from robosr.ros.rclpy_transport import reexec_in_netns
+
+        reexec_in_netns()  # DDS traffic stays inside a loopback-only network namespace
+    tasks, shown = select_tasks(configs, generate, seed, instructions)
     options = coerce_options(agent, agent_option or [])
     corruptor = observation_model(observe, noise_rate, noise)
     if corruptor is not None and env == "ros":
         raise ConfigError(f"--observe {observe} runs on the symbolic environment only (--env symbolic)")
     if out is None:
+        from robosr.agents.base import agent_class
+
         tag = f"gen{generate}-" if generate is not None else ""
         noisy = "" if corruptor is None else f"noise{noise_rate:g}-" if observe == "corrupted" else f"{noise}-"
-        out = Path("runs") / f"{agent}-{mode}-{tag}{noisy}seed{seed}"
+        out = Path("runs") / f"{agent_class(agent).name}-{mode}-{tag}{noisy}seed{seed}"
     errors = 0
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TextColumn("{task.fields[status]}"), transient=False) as progress:
@@ -171,12 +202,12 @@ def bench_gsr(
             from robosr.ros.harness import run_ros_benchmark
 
             summary = run_ros_benchmark(tasks, agent, options, mode=mode, seed=seed, out_dir=out, instructions=shown,
-                                        max_steps=max_steps, transport=transport, on_episode=on_episode, plots=plots,
-                                        profile=profile)
+                                        max_steps=max_steps, transport=transport, on_episode=on_episode,
+                                        plots=plots_available(plots), profile=profile)
         else:
             summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
                                     instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,
-                                    on_episode=on_episode, plots=plots, profile=profile,
+                                    on_episode=on_episode, plots=plots_available(plots), profile=profile,
                                     observe=corruptor)
     typer.echo(table_document([summary]))
     if errors:

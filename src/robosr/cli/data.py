@@ -13,6 +13,8 @@ from typing import Annotated, Any
 
 import typer
 
+from robosr.cli.runconfig import run_config_option
+
 
 def parse_mix(text: str) -> tuple[tuple[str, float], ...]:
     """``'type=share,...'`` -> pairs; shares must be finite, >= 0 and sum to 1 (no silent renormalising)."""
@@ -82,7 +84,8 @@ def register(app: typer.Typer) -> None:
                              "samples from its --tasks instead")] = None,
         tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
         fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",
-        per_cell: Annotated[int, typer.Option(help="ft preset: trajectories per GSR cell (k = 12, 24, 36)")] = 12,
+        per_cell: Annotated[int, typer.Option(min=1, help="ft preset: trajectories per GSR cell (k = 12, 24, 36)")] = 12,
+        run_config: Annotated[Path | None, run_config_option()] = None,
     ) -> None:
         """Build a dataset (streaming, resumable, deterministic; damaged shards are rebuilt on rerun);
         with --domain, from a domain's tasks."""

@@ -31,6 +31,7 @@ from robosr.data.records import SPLITS, Row, TaskType
 from robosr.data.shards import DATA_DIR, STATE_DIR, file_damage, read_keys, write_keys, write_split_shard
 from robosr.errors import ConfigError, DataError, RobosrError
 from robosr.fsio import atomic_write_json
+from robosr.provenance import provenance
 
 MANIFEST_FORMAT = "robosr.dataset_manifest"
 MANIFEST_VERSION = 2
@@ -396,7 +397,7 @@ def build(cfg: BuildConfig, out: str | Path, *, workers: int = 1, engine: Engine
         atomic_write_json(out / MANIFEST, {
             "format": MANIFEST_FORMAT, "version": MANIFEST_VERSION, "config": bp.config_json,
             "chunk_units": bp.chunk_units, "chunks": chunks, "next_unit": units, "complete": complete,
-            "counts": merger.counts, "dropped": merger.dropped}, indent=None)
+            "counts": merger.counts, "dropped": merger.dropped, "provenance": provenance()}, indent=None)
 
     if not (chunks and chunks[-1]["final"]):
         runner = ray_chunks if engine is Engine.RAY else local_chunks if workers > 1 else _inline
