@@ -97,6 +97,13 @@ SKIPPED = {
         "needs a perception capture (graph.json, rgb.png, masks.png); tests/viewer covers draw",
     "robosr data stats data/smoke --tokenizer TOKENIZER_DIR --plot lengths.png": "needs a local tokenizer directory",
     "robosr train curves OUTPUT_DIR": "needs a training output folder (trainer_state.json)",
+    **{f"robosr experiment {q} --scale tiny": "minutes of CPU training; tests/experiments runs q4 at tiny scale"
+       for q in ("q1", "q2", "q3", "q4")},
+    "robosr experiment all --scale smollm2 --out runs/experiments/smollm2": "hours of CPU training (SmolLM2-135M)",
+    "robosr data build --preset ft --per-cell 36 --out data/robosr-ft36":
+        "324 planned trajectories of every sample type; tests/data/test_gsr_cells.py builds a smaller ft set",
+    "robosr data push data/paper --repo my-org/robosr-paper --private":
+        "uploads to the Hugging Face Hub (network); tests/data covers push with a mocked HfApi",
     "robosr data build --preset paper --out data/paper --workers 2":
         "1.6M samples, hours on 2 cores; benchmarks/bench_data.py --full measures it",
     "robosr train sft --config qwen3_8b_sft --dry-run --world-size 2 --data data/paper":
@@ -170,7 +177,7 @@ def test_readme_commands_run_verbatim(tmp_path: Path) -> None:
     out = dict(ran)
     assert out["robosr validate scene.json"].strip() == "scene.json: valid"
     assert out["robosr validate scene-wire.json"].strip() == "scene-wire.json: valid"
-    assert "| noop | reference |" in out["robosr bench gsr --agent noop --out runs/noop"]
+    assert "| noop | reference (gsr) |" in out["robosr bench gsr --agent noop --out runs/noop"]
     assert "| tidy | reference |" in out["robosr bench gsr --agent my_agents:TidyConfig -O target=red_box --no-plots"]
     assert (work / "runs/tidy-reference-seed0/summary.json").exists()
     assert "round 2: 0 open" not in out["robosr bench import runs/batch replies.jsonl"]
