@@ -169,19 +169,30 @@ def run_episode(
     shown = task.instruction if instruction is None else instruction
     loop = reference_loop if mode is Mode.REFERENCE else robosr_loop
     run = EpisodeRun(task, agent, env, mode, shown, budget, seed, perturb_probability, observe)
+    if run.session is not None:
+        first = run.session.first
+    elif observe is None:
+        first = task.graph
+    else:
+        first = observe.observe(task.graph, seed=seed, task_id=task.id, turn=0)[0]
+    reset_agent(run, first)
+    if run.end is None:
+        loop(run)
+    t_score = time.perf_counter()
+    return finish_episode(run, t_start, t_score)
+
+
+def reset_agent(run: EpisodeRun, first: SceneGraph) -> None:
+    """Start the agent's episode on its first observation, told the profile if it takes one; a failure
+    ends the run (infrastructure or the agent's error; a configuration error propagates)."""
+    agent, task = run.agent, run.task
     try:
         t = time.perf_counter()
         priv = task if agent.privileged else None
-        if run.session is not None:
-            first = run.session.first
-        elif observe is None:
-            first = task.graph
-        else:
-            first = observe.observe(task.graph, seed=seed, task_id=task.id, turn=0)[0]
         if accepts_profile(agent):
-            agent.reset(shown, first, priv, profile=prof.value)  # type: ignore[call-arg]
+            agent.reset(run.shown, first, priv, profile=run.env.profile.value)  # type: ignore[call-arg]
         else:
-            agent.reset(shown, first, priv)
+            agent.reset(run.shown, first, priv)
         run.agent_seconds += time.perf_counter() - t
     except EndpointConfigError:
         raise
@@ -189,10 +200,6 @@ def run_episode(
         run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.INFRASTRUCTURE
     except Exception as exc:
         run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.AGENT_ERROR
-    if run.end is None:
-        loop(run)
-    t_score = time.perf_counter()
-    return finish_episode(run, t_start, t_score)
 
 
 def _goal_parse(agent: Agent, task: Task) -> tuple[str | None, str | None]:
@@ -525,6 +532,6 @@ def with_instructions(tasks: Iterable[Task], instructions: Mapping[int, str] | N
     return out
 
 
-__all__ = ["DEFAULT_MAX_STEPS", "EpisodeRun", "accepts_profile", "clear_cache", "finish_episode", "goal_roles",
+__all__ = ["DEFAULT_MAX_STEPS", "EpisodeRun", "accepts_profile", "reset_agent", "clear_cache", "finish_episode", "goal_roles",
            "reference_loop", "reply_is_end", "resolve_profile", "robosr_loop", "run_benchmark",
            "run_episode", "with_instructions"]

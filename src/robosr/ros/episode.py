@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 from robosr.bench import runner as R
 from robosr.bench.records import EndReason, EpisodeRecord, Mode, StepRecord, StepStatus
 from robosr.bench.symbolic import SymbolicEnvironment
-from robosr.errors import ConfigError, EndpointConfigError, InfrastructureError
+from robosr.errors import ConfigError, InfrastructureError
 
 if TYPE_CHECKING:
     from robosr.agents.base import Agent
@@ -62,20 +62,7 @@ def run_env_episode(task: Task, agent: Agent, env: RosEnvironment, *, mode: Mode
     if error is not None:
         run.error, run.end = error, EndReason.INFRASTRUCTURE
     else:
-        try:
-            t = time.perf_counter()
-            priv = task if agent.privileged else None
-            if R.accepts_profile(agent):
-                agent.reset(shown, task.graph, priv, profile=env.profile.value)  # type: ignore[call-arg]
-            else:
-                agent.reset(shown, task.graph, priv)
-            run.agent_seconds += time.perf_counter() - t
-        except EndpointConfigError:
-            raise
-        except InfrastructureError as exc:
-            run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.INFRASTRUCTURE
-        except Exception as exc:
-            run.error, run.end = f"{type(exc).__name__}: {exc}", EndReason.AGENT_ERROR
+        R.reset_agent(run, task.graph)
     if run.end is None:
         loop = R.reference_loop if mode is Mode.REFERENCE else R.robosr_loop
         try:
