@@ -16,11 +16,9 @@ from robosr.agents.base import AGENTS, AgentConfig
 from robosr.agents.goalparse import GoalParse, GoalParser, build_parser
 from robosr.agents.interpreter.agent import InterpreterAgent
 from robosr.agents.interpreter.interpret import Interpretation
-from robosr.errors import ConfigError, GoalError
+from robosr.errors import ConfigError
 from robosr.prompts import END, robosr_action_answer
 from robosr.schema.graph import SceneGraph
-from robosr.world.goals import ground
-from robosr.world.model import World
 
 if TYPE_CHECKING:
     from robosr.tasks.task import Task
@@ -42,23 +40,10 @@ class GoalPlannerAgent(InterpreterAgent):
         self.goal_parse = gp
         last = getattr(self.parser, "last", None)  # the rules reader keeps its full reading (kind, evidence)
         if isinstance(last, Interpretation) and last.instruction == instruction and gp.parser == "rules":
-            self.interpretation = last
+            it = last
         else:
-            self.interpretation = Interpretation(instruction, gp.goal, None, None, gp.text or gp.detail)
-        self.status = self.status.ACTING
-        self.corrections = []
-        self.plans = 0
-        self._expected = None
-        self._last = None
-        self._plan = []
-        self._world = World(graph, profile)
-        self._goal = None
-        self._error = None
-        if gp.goal is not None:
-            try:
-                self._goal = ground(gp.goal, self._world, graph)
-            except GoalError as exc:
-                self._error = str(exc)
+            it = Interpretation(instruction, gp.goal, None, None, gp.text or gp.detail)
+        self._start(it, gp.goal, graph, profile)
 
     def _cannot(self, it: Interpretation) -> str:
         if it.failure is not None:  # the rules reader's own typed reason, worded as the interpreter always did

@@ -23,7 +23,7 @@ from robosr.planning.search import PlanStatus, plan
 from robosr.prompts import END, robosr_action_answer
 from robosr.schema.graph import SceneGraph
 from robosr.world.consistency import state_discrepancies
-from robosr.world.goals import GroundGoal, ground
+from robosr.world.goals import Goal, GroundGoal, ground
 from robosr.world.model import Action, State, World
 
 if TYPE_CHECKING:
@@ -86,7 +86,12 @@ class InterpreterAgent:
     def reset(self, instruction: str, graph: SceneGraph, task: Task | None = None, *,
               profile: str = "robosr") -> None:
         """``task`` is ignored: this agent is not privileged.  Plans under the environment's ``profile``."""
-        self.interpretation = interpret(instruction, graph)
+        it = interpret(instruction, graph)
+        self._start(it, it.goal, graph, profile)
+
+    def _start(self, it: Interpretation, goal: Goal | None, graph: SceneGraph, profile: str) -> None:
+        """Begin an episode on reading ``it``: compile the world under ``profile`` and ground ``goal``."""
+        self.interpretation = it
         self.status = AgentStatus.ACTING
         self.corrections = []
         self.plans = 0
@@ -96,9 +101,9 @@ class InterpreterAgent:
         self._world = World(graph, profile)
         self._goal = None
         self._error = None
-        if self.interpretation.goal is not None:
+        if goal is not None:
             try:
-                self._goal = ground(self.interpretation.goal, self._world, graph)
+                self._goal = ground(goal, self._world, graph)
             except GoalError as exc:  # e.g. an assignment too large to enumerate
                 self._error = str(exc)
 
