@@ -8,7 +8,8 @@ Suites:
   * ``held-out-b``   the same generated tasks with ``paraphrase(..., "b")`` (test-only phrasings:
                      nothing in goal_spec data or in the rules is derived from them);
   * ``in-construction`` / ``held-out-construction`` / ``held-out-family``: goal_spec ``test`` rows
-                     (``heldout`` = none / construction / family), scenes never trained on.
+                     (``heldout`` = none / construction / family), scenes never trained on; rows whose
+                     own goal no plan reaches (over a box's capacity) are skipped.
 For benchmark tasks TP is the official Task Progress of a ``goal-planner`` episode (reference mode);
 for goal_spec rows it is the progress of the sample's goal after executing the A* plan of the parsed
 goal.  GA = goal accuracy (:func:`robosr.bench.goal_accuracy.goal_accuracy`); ms = mean parse time.
@@ -101,6 +102,14 @@ def bench_spec(label, rows, timed):  # type: ignore[no-untyped-def]
     _row(label, timed.name, cells, timed, answered)
 
 
+def _reachable(row: dict) -> bool:
+    """The row's own goal can be reached (data built before the capacity check has a few that cannot)."""
+    graph = graph_loads(row["scene_graph"])
+    world = World(graph)
+    ref = goal_from_json(json.loads(row["goal"]))
+    return plan(world, ground(ref, world, graph), world.initial, max_expansions=100_000).status is PlanStatus.SOLVED
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--parsers", nargs="+", default=["rules", "model", "cascade"])
@@ -119,7 +128,8 @@ def main() -> None:
         test = [r for r in pq.read_table(args.data).to_pylist() if r["split"] == "test"]
         for kind, suite in (("none", "in-construction"), ("construction", "held-out-construction"),
                             ("family", "held-out-family")):
-            spec[suite] = [r for r in test if r["heldout"] == kind][: args.spec_samples]
+            picked = [r for r in test if r["heldout"] == kind and _reachable(r)][: args.spec_samples]
+            spec[suite] = picked
     print("cells: TP/GA per cell (GCG/SAS/SOD x level for tasks; goal family for goal_spec rows)")
     for name in args.parsers:
         opts = {"adapter": args.adapter} if name == "model" and args.adapter else {}

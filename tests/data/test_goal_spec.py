@@ -47,3 +47,19 @@ def test_many_constructions_families_and_renamed_scenes() -> None:
     assert not any("short_cabinet" in n for n in g.ids) and len(g.ids) == len(g0.ids)
     s = next(x for x in (make_sample(g, "state", random.Random(i)) for i in range(20)) if x is not None)
     assert parse_goal_text(s.text).conditions[0].state in ("open", "closed")  # type: ignore[union-attr]
+
+
+def test_every_goal_is_reachable() -> None:
+    """No sample asks for more than a container holds: A* reaches each sampled goal."""
+    from robosr.planning.search import PlanStatus, plan
+    from robosr.world.goals import ground
+    from robosr.world.model import World
+
+    for s in ITEMS[::4]:
+        world = World(s.graph)
+        res = plan(world, ground(s.goal, world, s.graph), world.initial, max_expansions=50_000)
+        assert res.status is PlanStatus.SOLVED, (s.instruction, s.text)
+
+
+def test_benchmark_style_and_new_constructions_in_training() -> None:
+    assert {"benchmark", "goal_statement", "polite_indirect", "purpose_clause"} <= {s.construction for s in ITEMS}

@@ -90,6 +90,15 @@ def _single_colour(g: SceneGraph, nid: str) -> str | None:
     return cs[0] if len(cs) == 1 else None
 
 
+def _fits(g: SceneGraph, target: str, objs: Sequence[str]) -> bool:
+    """``objs`` fit in ``target`` beside what it holds already (a goal no plan can reach teaches nothing)."""
+    cap = g.node(target).affordances.capacity
+    if cap is None:
+        return True
+    held = {e.subject for e in g.edges_to(target, "in")} - set(objs)
+    return len(held) + len(objs) <= cap
+
+
 @dataclass(frozen=True, slots=True)
 class _Frame:
     goal: Goal
@@ -135,7 +144,7 @@ def _move(g: SceneGraph, rng: random.Random, family: str) -> _Frame | None:
             return None
         objs = rng.sample(items, rng.randint(1, min(3, len(items))))
         spec = ("names", *objs)
-    targets = [t for t in _containers(g) if t not in objs]
+    targets = [t for t in _containers(g) if t not in objs and _fits(g, t, objs)]
     if not objs or not targets:
         return None
     t = rng.choice(targets)
@@ -166,6 +175,8 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
     elif family == "two_moves":
         fa, fb = _move(g, rng, rng.choice(("move_colour", "move_names"))), _move(g, rng, "move_colour")
         if fa is None or fb is None or set(fa.objects) & set(fb.objects):
+            return None
+        if fa.target == fb.target and not _fits(g, fa.target, fa.objects + fb.objects):
             return None
         construction = rng.choice(("imperative", "modal_request", "declarative_want"))
         s1 = _sentence(fa, g, rng, construction, feats)
@@ -250,14 +261,28 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
                           construction, tuple(feats))
 
 
-def samples(n: int, seed: int, *, rename_rate: float = 0.3, per_cell: int = 4) -> Iterator[GoalSpecSample]:
-    """``n`` samples over scenes of ``generate_tasks(per_cell, seed + k)`` (k = 0, 1, ...)."""
+def samples(n: int, seed: int, *, rename_rate: float = 0.3, per_cell: int = 4,
+            bench_rate: float = 0.25) -> Iterator[GoalSpecSample]:
+    """``n`` samples over scenes of ``generate_tasks(per_cell, seed + k)`` (k = 0, 1, ...).
+
+    A ``bench_rate`` share of scenes also gives a sample worded as the task generator words its own task
+    (family and construction ``benchmark``): the benchmark's style of instruction, on scenes from seeds
+    10,000 and up, which no benchmark suite uses.
+    """
     rng = random.Random(seed)
     made = k = 0
     while made < n:
-        scenes = [t.graph for t in generate_tasks(per_cell, 10_000 + seed * 1000 + k)]
+        tasks = generate_tasks(per_cell, 10_000 + seed * 1000 + k)
         k += 1
-        for g0 in scenes:
+        for t in tasks:
+            g0 = t.graph
+            if rng.random() < bench_rate:  # the generator's own wording of its task (seeds no benchmark uses)
+                s = GoalSpecSample(I.noise(rng.choice((t.instruction, *t.phrasings)), rng, tuple(g0.ids)), g0,
+                                   t.goal, render_goal(compact_goal(t.goal, g0)), "benchmark", "benchmark", ())
+                yield s
+                made += 1
+                if made >= n:
+                    return
             g = rename_scene(g0, rng) if rng.random() < rename_rate else g0
             for _ in range(6):
                 s = make_sample(g, rng.choice(FAMILIES), rng)

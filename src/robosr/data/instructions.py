@@ -26,7 +26,7 @@ HELD_OUT_CONSTRUCTIONS = ("passive", "relative_clause", "ordinal_position")
 KIND_WORDS = {"cube": ("cube", "block"), "mug": ("mug", "cup"), "book": ("book",), "item": ("item", "thing")}
 PLURAL = {"cube": "cubes", "block": "blocks", "mug": "mugs", "cup": "cups", "book": "books", "item": "items",
           "thing": "things", "object": "objects"}
-BOX_NOUNS = ("box", "basket", "tray", "tub")
+BOX_NOUNS = ("box", "basket", "tray", "tub", "bin", "crate", "container")
 LID_BOX_NOUNS = ("lid box", "lidded box")
 DRAWER_NOUNS = ("drawer", "layer", "compartment")
 POSITION_WORDS = {"low": ("bottom", "lowest", "lower", "low"), "middle": ("middle", "centre", "center"),
@@ -38,10 +38,21 @@ ITEM_WORDS = {"yellow_book": ("book", "yellow book"), "orange_juice": ("orange j
               "chocolate_pudding": ("chocolate pudding", "pudding"), "milk": ("milk", "milk carton"),
               "popcorn": ("popcorn",), "ketchup": ("ketchup", "ketchup bottle")}
 NUMBERS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
-PUT = ("put", "place", "move", "set", "drop", "transfer", "stick")
+PUT = ("put", "place", "move", "set", "drop", "transfer", "stick", "stash", "stow", "pack", "load", "tuck",
+       "shift", "relocate", "bring", "carry", "store", "deposit", "toss", "pop", "get")
 PUT_PAST = {"put": "put", "place": "placed", "move": "moved", "set": "set", "drop": "dropped",
-            "transfer": "transferred", "stick": "stuck"}
-FILLERS = ("please", "kindly", "ok,", "okay so", "hey robot,", "now", "alright,", "um,")
+            "transfer": "transferred", "stick": "stuck", "stash": "stashed", "stow": "stowed", "pack": "packed",
+            "load": "loaded", "tuck": "tucked", "shift": "shifted", "relocate": "relocated", "bring": "brought",
+            "carry": "carried", "store": "stored", "deposit": "deposited", "toss": "tossed", "pop": "popped",
+            "get": "gotten"}
+PUT_ING = {"put": "putting", "set": "setting", "drop": "dropping", "stick": "sticking", "stash": "stashing",
+           "shift": "shifting", "toss": "tossing", "pop": "popping", "get": "getting", "carry": "carrying"}
+
+
+def gerund(verb: str) -> str:
+    return PUT_ING.get(verb) or (verb[:-1] + "ing" if verb.endswith("e") else verb + "ing")
+FILLERS = ("please", "kindly", "ok,", "okay so", "hey robot,", "now", "alright,", "um,", "so,", "right,",
+           "next,", "robot,", "hi,", "quick one:", "for me,", "go ahead and")
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,6 +176,22 @@ def construct(construction: str, objs: Phrase, dest: str, prep: str, rng: random
                            f"{o}: {v} {them} {prep} {d}"))
     if construction == "fronted_destination":
         return f"{prep} {d}, {v} {o}"
+    if construction == "goal_statement":
+        return rng.choice((f"the goal is to have {o} {prep} {d}", f"your task is to {v} {o} {prep} {d}",
+                           f"task: {v} {o} {prep} {d}", f"make sure {o} {be} {prep} {d}",
+                           f"ensure that {o} end up {prep} {d}" if objs.plural else f"ensure that {o} ends up {prep} {d}",
+                           f"what i need is {o} {prep} {d}", f"target state: {o} {prep} {d}"))
+    if construction == "polite_indirect":
+        return rng.choice((f"i'd appreciate it if you could {v} {o} {prep} {d}", f"would you mind {gerund(v)} {o} {prep} {d}?",
+                           f"it would be great if you {v} {o} {prep} {d}", f"do me a favour and {v} {o} {prep} {d}",
+                           f"if you could {v} {o} {prep} {d}, that would help", f"let's {v} {o} {prep} {d}",
+                           f"time to {v} {o} {prep} {d}", f"go and {v} {o} {prep} {d}"))
+    if construction == "purpose_clause":
+        end = rng.choice(("end up", "are", "sit", "wind up")) if objs.plural else rng.choice(("ends up", "is", "sits"))
+        they = "they" if objs.plural else "it"
+        return rng.choice((f"{v} {o} so that {they} {end} {prep} {d}", f"{v} {o} around until {they} {end} {prep} {d}",
+                           f"tidy up: {o} {prep} {d}", f"{o} -> {d}", f"{o} go {prep} {d}" if objs.plural
+                           else f"{o} goes {prep} {d}"))
     if construction == "passive":
         past = PUT_PAST[v]
         return rng.choice((f"{o} {be} to be {past} {prep} {d}", f"have {o} {past} {prep} {d}",
@@ -173,7 +200,8 @@ def construct(construction: str, objs: Phrase, dest: str, prep: str, rng: random
 
 
 MOVE_CONSTRUCTIONS = ("imperative", "modal_request", "declarative_want", "declarative_should", "question",
-                      "pronoun_reference", "fronted_destination", "passive")
+                      "pronoun_reference", "fronted_destination", "passive", "goal_statement", "polite_indirect",
+                      "purpose_clause")
 
 
 def distinct_phrase(rng: random.Random, drawers: bool) -> str:
@@ -212,5 +240,5 @@ def noise(text: str, rng: random.Random, protect: Sequence[str] = ()) -> str:
     elif r < 0.55:
         out = out.upper()
     if not out.endswith("?"):
-        out += rng.choice(("", ".", ".", "!", " please.", ", thanks."))
+        out = out.rstrip(".!") + rng.choice(("", ".", ".", "!", " please.", ", thanks."))
     return out

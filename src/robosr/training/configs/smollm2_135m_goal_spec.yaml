@@ -21,7 +21,7 @@ data:
 train:
   output_dir: runs/goals/sft
   epochs: 1
-  max_steps: 400
+  max_steps: 3000
   learning_rate: 5.0e-4
   lr_scheduler: constant_with_warmup
   warmup_ratio: 0.02
@@ -32,6 +32,7 @@ train:
   bf16: false
   gradient_checkpointing: false
   logging_steps: 5
-  save_steps: 10
+  save_steps: 20
+  resume_from_checkpoint: latest
   save_total_limit: 2
   use_cpu: true
