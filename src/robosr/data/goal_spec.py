@@ -277,9 +277,8 @@ def samples(n: int, seed: int, *, rename_rate: float = 0.3, per_cell: int = 4,
         for t in tasks:
             g0 = t.graph
             if rng.random() < bench_rate:  # the generator's own wording of its task (seeds no benchmark uses)
-                s = GoalSpecSample(I.noise(rng.choice((t.instruction, *t.phrasings)), rng, tuple(g0.ids)), g0,
-                                   t.goal, render_goal(compact_goal(t.goal, g0)), "benchmark", "benchmark", ())
-                yield s
+                yield GoalSpecSample(I.noise(rng.choice((t.instruction, *t.phrasings)), rng, tuple(g0.ids)), g0,
+                                     t.goal, render_goal(compact_goal(t.goal, g0)), "benchmark", "benchmark", ())
                 made += 1
                 if made >= n:
                     return
