@@ -79,11 +79,11 @@ def test_conformance_commands_agree(fixture: str) -> None:
     with gzip.open(FIXTURES / f"{fixture}.jsonl.gz", "rt", encoding="utf-8") as f:
         rows = [json.loads(line) for line in f]
     checked = 0
-    for r in rows[:: 3 if fixture == "validator" else 1]:
+    for r in rows:
         w, dw, _ = _worlds(tuple(r["nodes"]), tuple(r["edges"]))
         step_both(w, dw, w.initial, dw.initial, r["command"])
         checked += 1
-    assert checked > 400
+    assert checked == {"validator": 12960, "effects": 1465}[fixture]
 
 
 @settings(max_examples=25, deadline=None)

@@ -79,7 +79,7 @@ def test_yaml_keeps_on_and_off_as_strings(tmp_path: Path) -> None:
 
 
 def test_unknown_domain_name_lists_shipped() -> None:
-    with pytest.raises(DomainError, match="shipped: \\['household', 'robosr'\\]"):
+    with pytest.raises(DomainError, match="shipped: \\['gsr', 'household', 'robosr'\\]"):
         load_domain("kitchen")
 
 

@@ -70,4 +70,22 @@ def drawer_above(graph: SceneGraph) -> Iterable[tuple[str, str]]:
             yield (w.names[j], w.names[i])
 
 
-__all__ = ["HOOKS", "HookRegistry", "drawer_above"]
+@HOOKS.register("condition", "edge_text_contains")
+def edge_text_contains(world: DomainWorld, state: DState, args: tuple[str, ...]) -> bool:
+    """Whether ``args[0]`` occurs as a substring of some edge's text ``subject(relation)object``: the
+    current location edges, and the scene's other edges except ``part_of``.
+
+    GSR-bench's validator looks ``open``/``close`` names up this way, so ``open cube`` finds
+    ``red_cube1(on)table`` and is refused as "does not have open/close state" rather than "not
+    found".  A declarative condition cannot say it: conditions compare whole names, never their
+    substrings against the rendered text of edges (the ``gsr`` domain's one such lookup)."""
+    name = args[0]
+    loc = world.domain.location_relations
+    for f in state.facts:
+        if f[0] in loc and name in f"{f[1]}({f[0]}){f[2]}":
+            return True
+    return any(name in f"{e.subject}({e.relation}){e.object}" for e in world.base.edges
+               if e.relation != "part_of" and e.relation not in loc)
+
+
+__all__ = ["HOOKS", "HookRegistry", "drawer_above", "edge_text_contains"]

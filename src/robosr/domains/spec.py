@@ -9,6 +9,7 @@ by a condition), anything else names an object of the scene.
 
 from __future__ import annotations
 
+import re
 import string
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -149,12 +150,24 @@ Effect = Place | Add | Del | Unrelate | ForAll | Cases | HookEffect
 
 # -- schemas --------------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
+class IfUnknown:
+    """An unknown name for which ``when`` holds is refused with ``reason`` instead of as not in the scene
+    (GSR's validator finds ``open``/``close`` names as substrings of edge text)."""
+
+    when: tuple[Cond, ...]
+    reason: str
+    message: str
+
+
+@dataclass(frozen=True, slots=True)
 class Param:
     name: str
     categories: frozenset[str] = frozenset()
     affordances: tuple[str, ...] = ()
     reason: str = "wrong_parameter_type"
     message: str = ""
+    not_found: frozenset[str] = frozenset()  # names this parameter never resolves (GSR: ``table`` as a source)
+    if_unknown: IfUnknown | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -203,6 +216,22 @@ class CategoryDecl:
 
 
 @dataclass(frozen=True, slots=True)
+class Reader:
+    """How command text is read: ``normalize`` ``robosr`` (prefixes, quotes, ``the``, state suffixes
+    dropped) or ``lower`` (case only); ``match`` ``full`` or ``prefix`` (trailing words ignored);
+    ``prefix`` a skipped regular expression before the command; ``name`` the regex of one name."""
+
+    normalize: str = "robosr"
+    match: str = "full"
+    prefix: str = ""
+    name: str | None = None
+
+
+ENV_OUTCOMES = ("executed", "no_effect", "timeout")
+UNKNOWN_OBJECT, UNKNOWN_TARGET = "unknown_object", "unknown_target"
+
+
+@dataclass(frozen=True, slots=True)
 class Domain:
     name: str
     description: str
@@ -213,6 +242,18 @@ class Domain:
     unknown_object: str
     unknown_target: str
     source: str = "<domain>"
+    reader: Reader = Reader()
+    notes: Mapping[str, str] = field(default_factory=dict)  # effect note -> environment outcome
+
+    @property
+    def reason_codes(self) -> frozenset[str]:
+        """Every refusal reason code this domain can give (the unknown-name codes included)."""
+        out = {UNKNOWN_OBJECT, UNKNOWN_TARGET}
+        for a in self.actions:
+            out.update(p.reason for p in a.params)
+            out.update(p.if_unknown.reason for p in a.params if p.if_unknown is not None)
+            out.update(pre.reason for pre in a.pre)
+        return frozenset(out)
 
     @property
     def profile(self) -> str:
@@ -358,9 +399,19 @@ def compile_domain(doc: dict[str, Any], source: str) -> Domain:
         params = tuple(
             Param(pn, frozenset(pd.get("category", ())), tuple(pd.get("affordance", ())),
                   pd.get("reason", "wrong_parameter_type"),
-                  pd.get("message", f"{{{pn}!r}} cannot be used as {pn} of {aname}"))
+                  pd.get("message", f"{{{pn}!r}} cannot be used as {pn} of {aname}"),
+                  frozenset(pd.get("not_found", ())),
+                  None if "if_unknown" not in pd else IfUnknown(
+                      comp.conds(pd["if_unknown"]["when"], f"{path}.params.{pn}.if_unknown.when"),
+                      pd["if_unknown"]["reason"], pd["if_unknown"]["message"]))
             for pn, pd in a["params"].items())
         names = {p.name for p in params}
+        for p in params:
+            if p.if_unknown is not None:
+                extra = {f.split("!")[0] for f in _placeholders(p.if_unknown.message)} - {p.name}
+                if extra:
+                    raise DomainError(f"{source}: {path}.params.{p.name}.if_unknown.message: {sorted(extra)} are not "
+                                      f"known when a name is unknown (only {{{p.name}}} is)")
         for i, syn in enumerate(a["syntax"]):
             used = _placeholders(syn)
             if used != names:
@@ -384,9 +435,17 @@ def compile_domain(doc: dict[str, Any], source: str) -> Domain:
         actions.append(ActionSchema(aname, params, tuple(a["syntax"]), render, tuple(pre),
                                     comp.effects(a["effects"], f"{path}.effects"), a.get("description", "")))
     msgs = doc.get("messages") or {}
+    rd = doc.get("reader") or {}
+    reader = Reader(rd.get("normalize", "robosr"), rd.get("match", "full"), rd.get("prefix", ""), rd.get("name"))
+    for key in ("prefix", "name"):
+        try:
+            re.compile(getattr(reader, key) or "")
+        except re.error as exc:
+            raise DomainError(f"{source}: $.reader.{key}: not a regular expression ({exc})") from None
     return Domain(doc["name"], doc.get("description", ""), relations, states, categories, tuple(actions),
                   msgs.get("unknown_object", "{x!r} is not in the scene"),
-                  msgs.get("unknown_target", "{y!r} is not in the scene"), source)
+                  msgs.get("unknown_target", "{y!r} is not in the scene"), source, reader,
+                  dict(doc.get("notes") or {}))
 
 
 def _vars(conds: tuple[Cond, ...]) -> set[str]:

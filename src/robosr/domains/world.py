@@ -88,7 +88,7 @@ class DomainWorld:
         self.schemas = {a.name: a for a in domain.actions}
         self._loc = domain.location_relations
         self._symmetric = frozenset(r.name for r in domain.relations.values() if r.symmetric)
-        self._syntax = tuple((a, syntax_regex(s)) for a in domain.actions for s in a.syntax)
+        self._syntax = tuple((a, syntax_regex(s, domain.reader)) for a in domain.actions for s in a.syntax)
         static: set[Fact] = set()
         for e in graph.edges:
             decl = domain.relations.get(e.relation)
@@ -387,7 +387,7 @@ class DomainWorld:
     # -- commands ---------------------------------------------------------------------------
     def parse(self, text: str) -> tuple[S.ActionSchema, tuple[str, ...]]:
         """The schema and argument names a command text names; :class:`CommandParseError` if none."""
-        s = normalize_command(text)
+        s = normalize_command(text, self.domain.reader)
         if not s:
             raise CommandParseError(text, "empty command")
         for sch, rx in self._syntax:
@@ -401,11 +401,16 @@ class DomainWorld:
         """A :class:`DAction`, or a refusing outcome for names that are not in the scene."""
         sch, args = self.parse(command)
         st = self.initial if state is None else state
-        for k, name in enumerate(args):
-            if name not in self.index or name == HAND:
+        for k, (p, name) in enumerate(zip(sch.params, args)):
+            unknown = name not in self.index or name == HAND
+            if unknown or name in p.not_found:
+                rule = p.if_unknown
+                if rule is not None and unknown and \
+                        next(self._conj(rule.when, {p.name: name}, st), None) is not None:
+                    return DOutcome(False, st, rule.reason, _fmt(rule.message, {p.name: name}))
                 if k == 0:
-                    return DOutcome(False, st, "unknown_object", _fmt(self.domain.unknown_object, {"x": name}))
-                return DOutcome(False, st, "unknown_target",
+                    return DOutcome(False, st, S.UNKNOWN_OBJECT, _fmt(self.domain.unknown_object, {"x": name}))
+                return DOutcome(False, st, S.UNKNOWN_TARGET,
                                 _fmt(self.domain.unknown_target, {"x": args[0], "y": name}))
         return DAction(sch.name, args)
 

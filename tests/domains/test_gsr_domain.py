@@ -1,0 +1,168 @@
+"""The shipped ``gsr`` domain file behaves exactly like the built-in ``gsr`` profile (GSR-bench's code).
+
+Compared on every step: accepted or refused, the reason code, the message, the note and the
+resulting scene graph — on the GSR conformance fixtures (the validator cases: valid flag and
+reason against the benchmark's own message too; every effects case), the corpus plans and seeded
+random walks over random GSR scenes.  All 12,960 validator cases run in the default suite (about
+a second).
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import random
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from robosr.domains import DAction, DomainWorld, DOutcome, DState, load_domain
+from robosr.errors import CommandParseError
+from robosr.schema.graph import SceneGraph
+from robosr.schema.wire import from_wire, to_wire
+from robosr.world import gsr
+from robosr.world.model import Outcome, State, World
+from tests.corpus import CORPUS
+from tests.scenes import all_actions, random_scene
+from tests.world.test_gsr_conformance import _expected_reason
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "gsr_conformance"
+
+
+@cache
+def domain():  # type: ignore[no-untyped-def]
+    return load_domain("gsr")
+
+
+@cache
+def rows(name: str) -> tuple[dict[str, Any], ...]:
+    with gzip.open(FIXTURES / f"{name}.jsonl.gz", "rt", encoding="utf-8") as f:
+        return tuple(json.loads(line) for line in f)
+
+
+def step_both(w: World, dw: DomainWorld, s: State, ds: DState, text: str) -> tuple[Outcome | None, DOutcome | None]:
+    """Apply ``text`` in both worlds (each reading it its own way) and assert they agree."""
+    try:
+        cmd = gsr.parse_validator_command(text)
+    except CommandParseError:
+        with pytest.raises(CommandParseError):
+            dw.resolve(text, ds)
+        return None, None
+    act = w.resolve(cmd, state=s)
+    out = act if isinstance(act, Outcome) else w.apply(s, act)
+    dact = dw.resolve(text, ds)
+    dout = dw.apply(ds, dact) if isinstance(dact, DAction) else dact
+    assert (out.ok, out.reason.value if out.reason else None, out.message,
+            out.note.value if out.note else None) == (dout.ok, dout.reason, dout.message, dout.note), text
+    if out.ok:
+        assert w.to_graph(out.state) == dw.to_graph(dout.state), text
+        assert dw.state_of(w.to_graph(out.state)) == dout.state, text
+    return out, dout
+
+
+@cache
+def _worlds(nodes: tuple[str, ...], edges: tuple[str, ...]) -> tuple[World, DomainWorld, SceneGraph]:
+    g = from_wire(list(nodes), list(edges))
+    return World(g, "gsr"), DomainWorld(domain(), g), g
+
+
+def _validator_case(r: dict[str, Any]) -> None:
+    w, dw, _ = _worlds(tuple(r["nodes"]), tuple(r["edges"]))
+    _, dout = step_both(w, dw, w.initial, dw.initial, r["command"])
+    # and against the benchmark's own verdict: valid flag and the reason its message names
+    want = None if r["gsr_valid"] else _expected_reason(r["gsr_reason"])
+    if dout is None:
+        assert not r["gsr_valid"] and want is None, r["command"]
+    else:
+        assert dout.ok == r["gsr_valid"], (r["command"], r["gsr_reason"], dout.message)
+        assert dout.ok or dout.reason == want, (r["command"], r["gsr_reason"], dout.reason)
+
+
+def test_validator_every_case_agrees() -> None:
+    cases = rows("validator")
+    assert len(cases) == 12960
+    for r in cases:
+        _validator_case(r)
+
+
+def test_effects_every_case_agrees() -> None:
+    cases = rows("effects")
+    assert len(cases) == 1465
+    for r in cases:
+        w, dw, _ = _worlds(tuple(r["nodes"]), tuple(r["edges"]))
+        _, dout = step_both(w, dw, w.initial, dw.initial, r["command"])
+        assert dout is not None and dout.ok, r["command"]
+        if r["kind"] == "moved":  # deterministic: the benchmark's own next graph
+            assert to_wire(dw.to_graph(dout.state)) == (r["next_nodes"], r["next_edges"]), r["command"]
+        elif r["kind"] == "noop":
+            assert dout.note == "no_effect" and dout.state == dw.initial, r["command"]
+
+
+@pytest.mark.parametrize("name", sorted(CORPUS))
+def test_corpus_plans_agree(name: str) -> None:
+    task = CORPUS[name]
+    g = task.graph()
+    w, dw = World(g, "gsr"), DomainWorld(domain(), g)
+    for commands in (task.plan, *(p.commands for p in task.invalid)):
+        s, ds = w.initial, dw.initial
+        for text in commands:
+            out, dout = step_both(w, dw, s, ds, text)
+            if out is None or dout is None or not out.ok:
+                break
+            s, ds = out.state, dout.state
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10**6))
+def test_random_walks_agree(seed: int) -> None:
+    rng = random.Random(seed)
+    g = random_scene(rng, cabinet=seed % 2 == 0)
+    w, dw = World(g, "gsr"), DomainWorld(domain(), g)
+    acts = all_actions(w)
+    s, ds = w.initial, dw.initial
+    for _ in range(60):
+        out, dout = step_both(w, dw, s, ds, w.text(rng.choice(acts)))
+        if out is not None and dout is not None and out.ok:
+            s, ds = out.state, dout.state
+    assert dw.to_graph(ds) == w.to_graph(s)
+
+
+@pytest.mark.parametrize("text", [
+    "move red_cube1 in the red_box",  # `the` is a name: an unknown target
+    "MOVE red_cube1 IN red_box now, please",  # case folded, trailing words ignored
+    "action type 1: move red_cube1 in red_box",
+    "Action: move red_cube1 in red_box",  # unparseable for the validator
+    "`move red_cube1 in red_box`", "move red_cube1(open) in red_box", "move the red_cube1 in red_box",
+    "open cube", "open floor", "move table to red_box", "move yellow_cube1 to table", "move milk on milk",
+    "move red_cube1 on milk", "move red_box on milk", "move plate in red_box", "move red_cube1 in plate",
+])
+def test_validator_reading_and_quirks(text: str) -> None:
+    from tests.world.test_gsr_conformance import BOXES
+
+    g = from_wire(*BOXES)
+    w, dw = World(g, "gsr"), DomainWorld(domain(), g)
+    step_both(w, dw, w.initial, dw.initial, text)
+
+
+def test_texts_read_back_and_profile() -> None:
+    g = CORPUS[sorted(CORPUS)[0]].graph()
+    dw = DomainWorld(domain(), g)
+    assert dw.profile == "domain:gsr"
+    for a in dw.ground_actions():
+        act = dw.resolve(dw.text(a))
+        assert isinstance(act, DAction | DOutcome)
+
+
+def test_full_box_from_the_table_keeps_spatial_relations() -> None:
+    """A full box (7) sends the object to the table; one already there keeps its relations (nothing moved)."""
+    nodes = ["table", "red_box", "milk", *(f"blue_cube{i}" for i in range(1, 8)), "red_cube1"]
+    edges = ["red_box(on)table", "milk(on)table", *(f"blue_cube{i}(in)red_box" for i in range(1, 8)),
+             "red_cube1(on)table", "red_cube1(adjacent)milk"]
+    g = from_wire(nodes, edges)
+    w, dw = World(g, "gsr"), DomainWorld(domain(), g)
+    _, dout = step_both(w, dw, w.initial, dw.initial, "move red_cube1 in red_box")
+    assert dout is not None and dout.ok and "red_cube1(adjacent)milk" in to_wire(dw.to_graph(dout.state))[1]
