@@ -125,3 +125,26 @@ def test_user_domain_errors_name_the_file(files: tuple[Path, Path], capsys: pyte
     assert main(["plan", "--domain", str(domain), "--task", str(tasks)]) == 2
     err = capsys.readouterr().err
     assert str(domain) in err and "$.actions.switch: unknown key 'sintax'" in err
+
+
+def test_shipped_gsr_domain_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--domain gsr``: GSR-bench's semantics as a domain file, its example tasks planned and benched;
+    PDDL export is refused with the reason (capacities need counting), not written wrong."""
+    assert main(["domain", "list"]) == 0
+    assert "gsr" in capsys.readouterr().out
+    assert main(["plan", "--domain", "gsr", "--json"]) == 0
+    rows = {r["task"]: r for r in map(json.loads, capsys.readouterr().out.strip().splitlines())}
+    assert set(rows) == {"gsr/drawer", "gsr/drop_in", "gsr/lid_box", "gsr/plate"}
+    assert all(r["status"] == "solved" and r["length"] == r["optimal"] and r["profile"] == "domain:gsr"
+               for r in rows.values())
+    assert rows["gsr/plate"]["plan"] == ["move plate in red_box", "move red_mug1 in plate"]  # contents left behind
+
+    assert main(["pddl", "--domain", "gsr", "--out", str(tmp_path / "pddl")]) != 0
+    assert "'fewer' condition cannot be written in PDDL" in capsys.readouterr().err
+    assert not (tmp_path / "pddl" / "domain.pddl").exists()
+
+    bench = tmp_path / "bench"
+    assert main(["bench", "domain", "--domain", "gsr", "--agent", "goal-planner", "--out", str(bench)]) == 0
+    summary = json.loads((bench / "summary.json").read_text())
+    assert summary["profile"] == "domain:gsr" and summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0
+    capsys.readouterr()

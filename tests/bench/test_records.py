@@ -49,3 +49,32 @@ def test_unknown_keys_wrong_types_and_versions_are_rejected() -> None:
         episode_from_json({**doc, "steps": [{**doc["steps"][0], "reason": "bad_luck"}]})
     with pytest.raises(SchemaError, match="moved"):
         episode_from_json({**doc, "moved": [["a", "in"]]})
+
+
+def test_domain_reasons_are_typed_and_read_back() -> None:
+    from dataclasses import replace
+
+    from robosr.bench.env import DomainReason
+    from robosr.bench.records import StepStatus
+    from robosr.world.model import Reason
+
+    base = _records()[-2]
+    refused = next(s for s in base.steps if s.status is StepStatus.REFUSED)
+    steps = (replace(refused, reason=DomainReason("handle_not_grasped")),
+             replace(refused, index=refused.index + 1, reason=DomainReason("unknown_target")))
+    r = replace(base, profile="domain:household", steps=steps)
+    doc = json.loads(json.dumps(episode_to_json(r)))
+    assert doc["version"] == EPISODE_VERSION == 3 and doc["steps"][0]["reason"] == "handle_not_grasped"
+    back = episode_from_json(doc)
+    assert back == r and isinstance(back.steps[0].reason, DomainReason)
+    assert not back.steps[0].reason.hallucination and back.steps[1].reason.hallucination  # type: ignore[union-attr]
+    assert DomainReason("not_movable").common_sense and not DomainReason("handle_not_grasped").common_sense
+    with pytest.raises(SchemaError, match=r"steps\[0\]\.reason"):
+        episode_from_json({**doc, "steps": [{**doc["steps"][0], "reason": "Not A Code"}]})
+    # the built-in profiles keep the strict Reason enum: a domain code is not one of them
+    with pytest.raises(SchemaError, match=r"steps\[0\]\.reason"):
+        episode_from_json({**doc, "profile": "gsr"})
+    # v2 files (gsr/robosr reasons) still read, as the same record
+    old = episode_to_json(base)
+    v2 = episode_from_json({**old, "version": 2})
+    assert v2 == base and any(isinstance(s.reason, Reason) for s in v2.steps)

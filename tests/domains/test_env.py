@@ -6,7 +6,7 @@ from functools import cache
 
 import pytest
 
-from robosr.bench.env import Environment, Outcome
+from robosr.bench.env import DomainReason, Environment, Outcome
 from robosr.domains import Domain, DomainTask, load_domain, load_tasks, shipped_tasks
 from robosr.domains.env import DomainEnvironment, run_suite, summarize
 from robosr.domains.interpret import interpret
@@ -29,7 +29,8 @@ def test_environment_outcomes() -> None:
     g0 = env.reset(tasks()["household/lid_box"])
     assert env.observe() == g0
     out = env.step("put red_cube in lid_box")
-    assert out.status is Outcome.REFUSED and out.message == "target_closed: 'lid_box' is closed; open it first"
+    assert out.status is Outcome.REFUSED and out.message == "'lid_box' is closed; open it first"
+    assert out.reason == DomainReason("target_closed")
     assert env.last_reason == "target_closed" and out.graph == g0
     assert env.step("fly red_cube to the moon").status is Outcome.UNPARSEABLE
     assert env.step("Action: open the lid_box.").status is Outcome.EXECUTED

@@ -166,3 +166,48 @@ def test_full_box_from_the_table_keeps_spatial_relations() -> None:
     w, dw = World(g, "gsr"), DomainWorld(domain(), g)
     _, dout = step_both(w, dw, w.initial, dw.initial, "move red_cube1 in red_box")
     assert dout is not None and dout.ok and "red_cube1(adjacent)milk" in to_wire(dw.to_graph(dout.state))[1]
+
+
+def test_environment_outcomes_follow_the_notes() -> None:
+    """Silent refusals are ``no_effect``, unsupported drops ``timeout`` (as SymbolicEnvironment under gsr);
+    refusals carry the domain's typed reason."""
+    from robosr.bench.env import DomainReason
+    from robosr.bench.env import Outcome as Env
+    from robosr.domains import DomainTask
+    from robosr.domains.env import DomainEnvironment
+    from tests.world.test_gsr_conformance import BOXES
+
+    task = DomainTask("boxes", "", from_wire(*BOXES), "on(milk, table)")
+    env = DomainEnvironment(domain())
+    cases = [("move red_cube1 in milk", Env.NO_EFFECT, None), ("move red_cube1 in plate", Env.NO_EFFECT, None),
+             ("move milk on milk", Env.NO_EFFECT, None), ("move red_cube1 on milk", Env.TIMEOUT, None),
+             ("move red_cube1 on red_box", Env.EXECUTED, None),
+             ("move yellow_cube1 to table", Env.REFUSED, "cube_in_covered_container"),
+             ("move red_cube1 in the red_box", Env.REFUSED, "unknown_target"),
+             ("open cube", Env.REFUSED, "not_openable"), ("Action: open blue_lid_box", Env.UNPARSEABLE, None)]
+    for text, status, code in cases:
+        env.reset(task)
+        out = env.step(text)
+        assert out.status is status and out.reason == (None if code is None else DomainReason(code)), (text, out)
+    env.reset(task)
+    assert env.step("move red_cube1 on milk").status is Env.TIMEOUT
+    assert env.step("move red_mug1 to table").status is Env.TIMEOUT  # nothing completes while red_cube1 is (out)
+
+
+def test_shipped_gsr_tasks_plan_optimally_and_complete() -> None:
+    from robosr.domains import load_tasks, shipped_tasks
+    from robosr.domains.env import run_suite, summarize
+    from robosr.domains.search import bfs, plan
+
+    tasks = load_tasks(shipped_tasks("gsr"), domain())
+    assert sorted(t.id for t in tasks) == ["gsr/drawer", "gsr/drop_in", "gsr/lid_box", "gsr/plate"]
+    for t in tasks:
+        dw = t.world(domain())
+        assert plan(dw, t.goal(dw)).length == bfs(dw, t.goal(dw)).length == t.optimal, t.id
+    # the plate leaves the mug behind under gsr: one command more than under robosr
+    plate = next(t for t in tasks if t.id == "gsr/plate")
+    rw = plate.world(load_domain("robosr"))
+    assert plan(rw, plate.goal(rw)).length == 1
+    for agent in ("planner", "goal-planner"):
+        summary = summarize(run_suite(domain(), tasks, agent))
+        assert summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0 and summary["refused"] == 0, agent

@@ -13,13 +13,17 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
+from robosr.bench.env import DomainReason
 from robosr.errors import SchemaError, VersionError
 from robosr.schema.jsonio import _check_keys
 from robosr.world.model import Reason
 
 EPISODE_FORMAT = "robosr.episode"
-EPISODE_VERSION = 2
-READABLE_EPISODE_VERSIONS = (1, 2)  # v1 (no profile, robosr semantics) is still read, for resume
+# v3: under a ``domain:<name>`` profile a step's reason is that domain's declared code (DomainReason);
+# v2 and v1 (no profile, robosr semantics) are still read, for resume
+EPISODE_VERSION = 3
+READABLE_EPISODE_VERSIONS = (1, 2, 3)
+DOMAIN_PROFILE_PREFIX = "domain:"  # robosr.domains.load.PREFIX (records sit below domains)
 
 
 class Mode(StrEnum):
@@ -103,7 +107,7 @@ class StepRecord:
     reply: str
     command: str | None
     status: StepStatus
-    reason: Reason | None = None
+    reason: Reason | DomainReason | None = None  # DomainReason under a domain:<name> profile
     message: str = ""
     perturbation: Perturbation | None = None  # applied just before this observation
     usage: Usage | None = None  # tokens of this turn, when the agent's endpoint reported them
@@ -230,7 +234,23 @@ def _float_or_none(v: Any) -> float | None:
 _STEP_KEYS = {"index", "nodes", "edges", "reply", "command", "status", "reason", "message", "perturbation"}
 
 
-def step_from_json(doc: Any, path: str) -> StepRecord:
+def _reason(value: Any, profile: str, path: str) -> Reason | DomainReason | None:
+    if value is None:
+        return None
+    if not profile.startswith(DOMAIN_PROFILE_PREFIX):
+        r: Reason = _enum(Reason, value, path)
+        return r
+    if not isinstance(value, str):
+        raise SchemaError(f"expected a reason code string, got {value!r}", path=path)
+    try:
+        return DomainReason(value)
+    except SchemaError as exc:
+        raise SchemaError(str(exc), path=path) from None
+
+
+def step_from_json(doc: Any, path: str, profile: str = "gsr") -> StepRecord:
+    """One step; ``profile`` (the episode's) says how ``reason`` reads: a built-in :class:`Reason`, or
+    under ``domain:<name>`` the domain's own code (:class:`DomainReason`)."""
     d = _check_keys(doc, path, _STEP_KEYS, {"usage", "corruption"})
     pert = d["perturbation"]
     usage = None
@@ -254,7 +274,7 @@ def step_from_json(doc: Any, path: str) -> StepRecord:
         reply=_typed(d, "reply", str, path), command=_typed(d, "command", str, path, nullable=True),
         status=_enum(StepStatus, _V1_STATUS.get(d["status"], d["status"]) if isinstance(d["status"], str)
                      else d["status"], f"{path}.status"),
-        reason=None if reason is None else _enum(Reason, reason, f"{path}.reason"),
+        reason=_reason(reason, profile, f"{path}.reason"),
         message=_typed(d, "message", str, path), perturbation=perturbation, usage=usage, corruption=corruption,
     )
 
@@ -275,8 +295,8 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
             and "version" in doc:
         raise VersionError(f"unsupported episode version {version!r}; this robosr reads "
                            f"{list(READABLE_EPISODE_VERSIONS)}", path=f"{path}.version")
-    d = _check_keys(doc, path, _EPISODE_KEYS_V2 if version == 2 else _EPISODE_KEYS,
-                    _EPISODE_OPTIONAL_V2 if version == 2 else frozenset())
+    d = _check_keys(doc, path, _EPISODE_KEYS_V2 if version in (2, 3) else _EPISODE_KEYS,
+                    _EPISODE_OPTIONAL_V2 if version in (2, 3) else frozenset())
     if d["format"] != EPISODE_FORMAT:
         raise SchemaError(f"expected format {EPISODE_FORMAT!r}, got {d['format']!r}", path=f"{path}.format")
     steps = d["steps"]
@@ -288,6 +308,7 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
     ):
         raise SchemaError("expected a list of [object, relation, parent]", path=f"{path}.moved")
     num = (int, float)
+    profile = _typed(d, "profile", str, path) if version in (2, 3) else "robosr"
     return EpisodeRecord(
         task_id=_typed(d, "task_id", str, path), number=_typed(d, "number", int, path, nullable=True),
         suite=_typed(d, "suite", str, path), level=_typed(d, "level", str, path),
@@ -295,10 +316,10 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
         privileged=_typed(d, "privileged", bool, path), mode=_enum(Mode, d["mode"], f"{path}.mode"),
         seed=_typed(d, "seed", int, path), max_steps=_typed(d, "max_steps", int, path),
         instruction=_typed(d, "instruction", str, path),
-        steps=tuple(step_from_json(s, f"{path}.steps[{i}]") for i, s in enumerate(steps)),
+        steps=tuple(step_from_json(s, f"{path}.steps[{i}]", profile) for i, s in enumerate(steps)),
         end_reason=_enum(EndReason, d["end_reason"], f"{path}.end_reason"),
         final_nodes=_strings(d, "final_nodes", path), final_edges=_strings(d, "final_edges", path),
-        official_progress=_float_or_none(_typed(d, "official_progress", num, path, nullable=version == 2)),
+        official_progress=_float_or_none(_typed(d, "official_progress", num, path, nullable=version != 1)),
         official_success=_typed(d, "official_success", bool, path),
         strict_progress=float(_typed(d, "strict_progress", num, path)),
         strict_success=_typed(d, "strict_success", bool, path),
@@ -306,8 +327,8 @@ def episode_from_json(doc: Any, path: str = "$") -> EpisodeRecord:
         strict_met_any_step=_typed(d, "strict_met_any_step", bool, path),
         goal_subjects=_strings(d, "goal_subjects", path), goal_targets=_strings(d, "goal_targets", path),
         moved=tuple((m[0], m[1], m[2]) for m in moved), error=_typed(d, "error", str, path, nullable=True),
-        profile=_typed(d, "profile", str, path) if version == 2 else "robosr",
-        parsed_goal=_typed(d, "parsed_goal", str, path, nullable=True) if version == 2 else None,
+        profile=profile,
+        parsed_goal=_typed(d, "parsed_goal", str, path, nullable=True) if version != 1 else None,
         goal_match=_typed(d, "goal_match", str, path, nullable=True) if "goal_match" in d else None,
         seconds=float(_typed(d, "seconds", num, path)), agent_seconds=float(_typed(d, "agent_seconds", num, path)),
         scoring_seconds=float(_typed(d, "scoring_seconds", num, path)),

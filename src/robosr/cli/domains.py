@@ -95,7 +95,7 @@ def data_domain(domain_spec: str, tasks: Path | None, out: Path, *, seed: int = 
 
 
 def bench_domain(
-    domain: Annotated[str, typer.Option("--domain", help="domain file, or a shipped name (household, robosr)")],
+    domain: Annotated[str, typer.Option("--domain", help="domain file, or a shipped name (gsr, household, robosr)")],
     tasks: Annotated[Optional[Path], typer.Option("--tasks", help="task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
     agent: Annotated[str, typer.Option(help="planner (A* to the evaluator goal), goal-planner (goal read from the instruction) or random")] = "planner",
     out: Annotated[Optional[Path], typer.Option("--out", "-o", help="folder for episodes.jsonl and summary.json")] = None,  # noqa: UP045

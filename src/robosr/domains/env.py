@@ -2,9 +2,11 @@
 
 The environment owns the true :class:`DState`, parses and applies commands under
 the domain's rules and answers with the shared outcome taxonomy
-(:class:`robosr.bench.env.Outcome`).  Domain reason codes are open strings, so a
-refusal's ``message`` starts with its code (``target_closed: 'lid_box' is closed``)
-and :class:`DomainStep` keeps the code itself.  Agents: ``planner`` (A* to the evaluator's goal
+(:class:`robosr.bench.env.Outcome`): a refusal's ``reason`` is a
+:class:`~robosr.bench.env.DomainReason`, one of the codes the domain declares, and an
+accepted command's effect note maps to an outcome as the domain's ``notes`` say (the
+``gsr`` domain: ``no_effect`` and ``no_completion`` = timeout); without a mapping, a
+command that changes nothing is ``no_effect``.  Agents: ``planner`` (A* to the evaluator's goal
 from what it observes, replanning after any surprise), ``goal-planner`` (the same, with the goal
 read from the instruction alone) and ``random`` (a uniformly drawn grounded action: the floor).
 """
@@ -16,13 +18,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from robosr.bench.env import Outcome, StepOutcome
+from robosr.bench.env import DomainReason, Outcome, StepOutcome
 from robosr.domains.goals import DGoal
 from robosr.domains.search import plan
 from robosr.domains.spec import Domain
 from robosr.domains.tasks import DomainTask
 from robosr.domains.world import DAction, DomainWorld, DState
-from robosr.errors import CommandParseError, ConfigError, InstructionError
+from robosr.errors import CommandParseError, ConfigError, DomainError, InstructionError
 from robosr.schema.graph import SceneGraph
 
 
@@ -35,6 +37,7 @@ class DomainEnvironment:
         self.world: DomainWorld | None = None
         self.state: DState | None = None
         self.last_reason: str | None = None
+        self._codes = domain.reason_codes
 
     def reset(self, task: DomainTask) -> SceneGraph:
         self.world = task.world(self.domain)
@@ -61,11 +64,21 @@ class DomainEnvironment:
         out = act if not isinstance(act, DAction) else w.apply(s, act)
         if not out.ok:
             self.last_reason = out.reason
-            return StepOutcome(Outcome.REFUSED, command, w.to_graph(s), None, f"{out.reason}: {out.message}")
-        if out.state == s:
-            return StepOutcome(Outcome.NO_EFFECT, command, w.to_graph(s), None, out.message)
+            return StepOutcome(Outcome.REFUSED, command, w.to_graph(s), self.reason(out.reason), out.message)
+        notes = self.domain.notes
+        if out.note is not None and out.note in notes:
+            status = Outcome(notes[out.note])
+        else:
+            status = Outcome.NO_EFFECT if out.state == s and not notes else Outcome.EXECUTED
         self.state = out.state
-        return StepOutcome(Outcome.EXECUTED, command, w.to_graph(out.state), None, out.message)
+        return StepOutcome(status, command, w.to_graph(out.state), None, out.message)
+
+    def reason(self, code: str | None) -> DomainReason:
+        """The typed reason of a refusal; a code the domain does not declare is a bug in the domain."""
+        if code is None or code not in self._codes:
+            raise DomainError(f"{self.domain.source}: refusal reason {code!r} is not declared by domain "
+                              f"{self.domain.name!r} (declared: {sorted(self._codes)})")
+        return DomainReason(code)
 
     def close(self) -> None:
         self.world = self.state = None
@@ -142,7 +155,7 @@ AGENTS: dict[str, Callable[[int], Agent]] = {
 class DomainStep:
     command: str | None
     status: str
-    reason: str | None
+    reason: DomainReason | None
     message: str
 
 
@@ -162,7 +175,8 @@ class DomainEpisode:
     def to_json(self) -> dict[str, object]:
         return {"format": "robosr.domain_episode", "version": 1, "task": self.task, "agent": self.agent,
                 "profile": self.profile, "success": self.success, "progress": round(self.progress, 6),
-                "steps": [{"command": s.command, "status": s.status, "reason": s.reason, "message": s.message}
+                "steps": [{"command": s.command, "status": s.status, "reason": s.reason.value if s.reason else None,
+                           "message": s.message}
                           for s in self.steps],
                 "executed": sum(s.status == Outcome.EXECUTED for s in self.steps), "optimal": self.optimal,
                 "unmet": list(self.unmet), "agent_error": self.agent_error, "seconds": round(self.seconds, 6)}
@@ -187,7 +201,8 @@ def run_episode(env: DomainEnvironment, task: DomainTask, agent: Agent, agent_na
         if command is None:
             break
         out = env.step(command)
-        steps.append(DomainStep(command, out.status.value, env.last_reason, out.message))
+        steps.append(DomainStep(command, out.status.value,
+                                out.reason if isinstance(out.reason, DomainReason) else None, out.message))
         observed = out.graph
         if out.status is Outcome.EXECUTED:
             history.append(command)
