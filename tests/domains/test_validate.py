@@ -61,6 +61,15 @@ def _write(tmp_path: Path, doc: Any) -> Path:
          r"\$\.relations\.above\.hook: no relation hook 'nope' is registered"),
         (lambda d: d["actions"]["open"]["pre"][0].update(reason="Bad Reason"),
          r"\$\.actions\.open\.pre\[0\]\.reason: 'Bad Reason' does not match"),
+        (lambda d: d.update(reader={"match": "prefix", "name": "[a-z"}), r"\$\.reader\.name: not a regular expression"),
+        (lambda d: d.update(reader={"match": "suffix"}), r"\$\.reader\.match: expected one of \['full', 'prefix'\], got .suffix."),
+        (lambda d: d.update(notes={"spilled": "exploded"}), r"\$\.notes\.spilled: expected one of .*exploded"),
+        (lambda d: d["actions"]["open"]["params"]["z"].update(if_unknown={
+            "when": [{"hook": {"name": "edge_text_contains", "args": ["$z"]}}], "reason": "nope",
+            "message": "{q!r} is not {z!r}"}), r"if_unknown\.message: \['q'\] are not known"),
+        (lambda d: d["actions"]["open"]["params"]["z"].update(if_unknown={
+            "when": [{"hook": {"name": "no_such_hook"}}], "reason": "nope", "message": "{z!r}"}),
+         r"no condition hook 'no_such_hook' is registered"),
     ],
 )
 def test_bad_domains_are_refused(tmp_path: Path, edit: Any, expected: str) -> None:

@@ -3,8 +3,9 @@
 A domain file (YAML/JSON, ``format: robosr.domain``, version 1, checked against the
 JSON Schema shipped here) defines relations, states, categories and actions;
 :func:`load_domain` compiles it and :class:`DomainWorld` runs it over a scene graph
-as the semantics profile ``domain:<name>``.  Shipped: ``robosr`` (the built-in
-robosr rules, written as a domain) and ``household`` (the paper's demonstrations).
+as the semantics profile ``domain:<name>``.  Shipped: ``gsr`` (GSR-bench's validator and
+simulator, bug for bug), ``robosr`` (the built-in robosr rules), both written as domains
+and checked against the built-in profiles, and ``household`` (the paper's demonstrations).
 """
 
 from __future__ import annotations
