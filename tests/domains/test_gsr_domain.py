@@ -211,3 +211,45 @@ def test_shipped_gsr_tasks_plan_optimally_and_complete() -> None:
     for agent in ("planner", "goal-planner"):
         summary = summarize(run_suite(domain(), tasks, agent))
         assert summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0 and summary["refused"] == 0, agent
+
+
+def test_shipped_gsr_tasks_plan_like_the_builtin_gsr_planner() -> None:
+    from robosr.domains import load_tasks, shipped_tasks
+    from robosr.domains.search import plan
+    from robosr.planning.search import plan as builtin_plan
+    from robosr.world.goals import Goal, HasState, Located, Selector, conjunction, ground
+
+    def at(x: str, rel: str, y: str) -> Located:
+        return Located(Selector(names=(x,)), rel, (y,))
+
+    low = "short_cabinet/drawer_low"
+    builtin: dict[str, Goal] = {
+        "gsr/drawer": conjunction([at("red_cube1", "in", low), HasState(low, "closed")]),
+        "gsr/lid_box": conjunction([at("red_cube1", "in", "blue_lid_box")]),
+        "gsr/drop_in": conjunction([at("red_cube1", "in", "blue_box"), at("yellow_cube1", "in", "bowl")]),
+        "gsr/plate": conjunction([at("plate", "in", "red_box"), at("red_mug1", "in", "plate")]),
+    }
+    for t in load_tasks(shipped_tasks("gsr"), domain()):
+        dw = t.world(domain())
+        w = World(t.graph, "gsr")
+        ref = builtin_plan(w, ground(builtin[t.id], w))
+        ours = plan(dw, t.goal(dw))
+        assert ours.length == ref.length == t.optimal, (t.id, ours.texts, ref.texts)
+
+
+def test_known_difference_spatial_relations_after_a_return() -> None:
+    """The one difference found (the ``robosr`` domain shares it): ``World.to_graph`` keeps a spatial
+    relation of an object that is back at its initial location (it compares with the initial scene);
+    a domain drops the relation when the object moves, for good.  No conformance case reaches it
+    (each is one step)."""
+    g = from_wire(["table", "red_box", "milk", "red_cube1"],
+                  ["red_box(on)table", "milk(on)table", "red_cube1(on)table", "red_cube1(adjacent)milk"])
+    w, dw = World(g, "gsr"), DomainWorld(domain(), g)
+    out, dout = step_both(w, dw, w.initial, dw.initial, "move red_cube1 in red_box")  # agree: relation dropped
+    assert out is not None and dout is not None
+    act = w.resolve(gsr.parse_validator_command("move red_cube1 to table"), state=out.state)
+    dact = dw.resolve("move red_cube1 to table", dout.state)
+    assert not isinstance(act, Outcome) and isinstance(dact, DAction)
+    back, dback = w.apply(out.state, act), dw.apply(dout.state, dact)
+    assert back.state == w.initial and "red_cube1(adjacent)milk" in to_wire(w.to_graph(back.state))[1]
+    assert "red_cube1(adjacent)milk" not in to_wire(dw.to_graph(dback.state))[1]
