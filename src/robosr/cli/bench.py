@@ -168,8 +168,9 @@ def bench_gsr(
     tasks, shown = select_tasks(configs, generate, seed, instructions)
     options = coerce_options(agent, agent_option or [])
     corruptor = observation_model(observe, noise_rate, noise)
-    if corruptor is not None and env == "ros":
-        raise ConfigError(f"--observe {observe} runs on the symbolic environment only (--env symbolic)")
+    if env == "ros" and observe == "corrupted":
+        raise ConfigError("--observe corrupted runs on the symbolic environment only (--env symbolic); over ROS "
+                          "use --observe perception (the simulator node publishes perceived graphs)")
     if out is None:
         from robosr.agents.base import agent_class
 
@@ -203,7 +204,7 @@ def bench_gsr(
 
             summary = run_ros_benchmark(tasks, agent, options, mode=mode, seed=seed, out_dir=out, instructions=shown,
                                         max_steps=max_steps, transport=transport, on_episode=on_episode,
-                                        plots=plots_available(plots), profile=profile)
+                                        plots=plots_available(plots), profile=profile, observe=corruptor)
         else:
             summary = run_benchmark(tasks, agent, options, mode=mode, seed=seed, workers=workers, out_dir=out,
                                     instructions=shown, max_steps=max_steps, perturb_probability=perturb_p,

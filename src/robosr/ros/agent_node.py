@@ -66,12 +66,14 @@ class AgentNode:
     log: Callable[[str], None] | None = None
     in_order: bool = False  # the i-th /task_cmd is tasks[i] (a harness that knows the simulator's order)
     profile: str | None = None  # semantics the simulator implements (default: gsr in reference mode, else robosr)
+    ground_truth: bool = False  # a perceiving simulator: check and score on /robosr/ground_truth, show /scene_graph
 
     def __post_init__(self) -> None:
         from robosr.bench.runner import resolve_profile
 
         prof = resolve_profile(self.mode, self.profile)
-        self.env = RosEnvironment(self.transport, self.timing, profile=prof, owns_transport=False)
+        self.env = RosEnvironment(self.transport, self.timing, profile=prof, owns_transport=False,
+                                  ground_truth=self.ground_truth)
         self._by_number: Mapping[int, Task] = {t.number: t for t in self.tasks if t.number is not None}
         self._count = 0
         if not self.in_order and len(self._by_number) != sum(t.number is not None for t in self.tasks):

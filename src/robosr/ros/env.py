@@ -21,6 +21,12 @@ command it waits for ``/agent_trigger`` and then for a *fresh, stable* graph:
   cannot pair the command with the old state (an executed command that changes
   nothing visible costs that grace once).
 
+With ``ground_truth=True`` (a perceiving simulator, :mod:`robosr.ros.sim_view`) the
+state — every wait above, the checks and the scores — follows ``/robosr/ground_truth``,
+and ``/scene_graph`` is only what the agent is shown: :mod:`robosr.ros.observed` pairs
+each true graph with the perceived one of the same timestamp, grounds the agent's names
+by the simulator's grounding and publishes the agent's own text on ``/instruction``.
+
 No trigger within ``trigger_timeout`` is the agent's ``timeout`` outcome
 (``no_effect`` when the fresh graph equals the one before the command) and the
 episode goes on.  The machinery failing is not: a simulator that publishes no
@@ -80,6 +86,7 @@ class AgentTiming:
                               f"{self.unchanged_grace}")
 
 
+_KEEP = 256  # graphs kept per stream in ground-truth mode (to pair the true and the perceived one by timestamp)
 DUPLICATE_WINDOW = 0.5  # s after /agent_over in which the same /task_cmd again is a duplicate
 
 
@@ -94,7 +101,7 @@ class RosEnvironment(SymbolicEnvironment):
     """Drives a remote simulator over a :class:`~robosr.ros.transport.Transport`."""
 
     def __init__(self, transport: Transport, timing: AgentTiming | None = None, *, profile: Profile | str = Profile.GSR,
-                 owns_transport: bool = True, clock: Callable[[], float] = time.time) -> None:
+                 owns_transport: bool = True, clock: Callable[[], float] = time.time, ground_truth: bool = False) -> None:
         super().__init__(profile)
         self.transport = transport
         self.timing = timing or AgentTiming()
@@ -112,25 +119,60 @@ class RosEnvironment(SymbolicEnvironment):
         self._observed: tuple[SceneGraph, tuple[str, ...], tuple[str, ...]] | None = None
         self.last_command: str | None = None  # the command being executed (for a record of a failed turn)
         self._initial: P.WireGraph | None = None
+        self._shown_ts = -1
         self._over_sent = True
         self._pending: tuple[int | None, str, P.WireGraph] | None = None
         self._current_cmd: tuple[int | None, str] | None = None
         self._over_at = 0.0
         self.duplicates = 0  # duplicated /task_cmd messages dropped
         self.latencies: list[float] = []  # seconds from /instruction to the fresh stable graph, per executed command
-        for topic in (P.INSTRUCTION, P.AGENT_OVER, P.SCENE_GRAPH_INIT):
+        self.ground_truth = ground_truth
+        self._truths: collections.OrderedDict[int, P.TruthGraph] = collections.OrderedDict()  # by timestamp
+        self._perceived: collections.OrderedDict[int, P.WireGraph] = collections.OrderedDict()
+        self._spoken: tuple[str, str] | None = None  # (command in true names, the agent's own text)
+        for topic in (P.INSTRUCTION, P.AGENT_OVER, P.SCENE_GRAPH_INIT) + ((P.FRAME_REQUEST,) if ground_truth else ()):
             transport.advertise(topic)
-        transport.subscribe(P.SCENE_GRAPH, self._on_graph)
+        if ground_truth:
+            transport.subscribe(P.GROUND_TRUTH, self._on_truth)
+            transport.subscribe(P.SCENE_GRAPH, self._on_perceived)
+        else:
+            transport.subscribe(P.SCENE_GRAPH, self._on_graph)
         transport.subscribe(P.TASK_CMD, self._on_task)
         transport.subscribe(P.AGENT_TRIGGER, self._on_trigger)
 
     # -- callbacks (transport thread) -------------------------------------------------------
     def _on_graph(self, data: Any) -> None:
+        self._take_graph(data, None)
+
+    def _on_truth(self, data: Any) -> None:
+        self._take_graph(data, P.GROUND_TRUTH)
+
+    def _on_perceived(self, data: Any) -> None:
+        with self._cv:
+            try:
+                g = P.parse_graph_payload(P.check_data(P.SCENE_GRAPH, data))  # type: ignore[arg-type]
+            except ProtocolError as exc:
+                self._faults.append(str(exc))
+            else:
+                self._perceived[g.timestamp] = g
+                while len(self._perceived) > _KEEP:
+                    self._perceived.popitem(last=False)
+            self._cv.notify_all()
+
+    def _take_graph(self, data: Any, topic: str | None) -> None:
+        """The state stream: ``/scene_graph``, or ``/robosr/ground_truth`` (``topic``) in ground-truth mode."""
         rx = self._clock() * 1000.0
         with self._cv:
             self._last_rx = time.monotonic()
             try:
-                g = P.parse_graph_payload(P.check_data(P.SCENE_GRAPH, data))  # type: ignore[arg-type]
+                if topic is None:
+                    g = P.parse_graph_payload(P.check_data(P.SCENE_GRAPH, data))  # type: ignore[arg-type]
+                else:
+                    truth = P.parse_truth_payload(P.check_data(topic, data))  # type: ignore[arg-type]
+                    g = truth.graph
+                    self._truths[g.timestamp] = truth
+                    while len(self._truths) > _KEEP:
+                        self._truths.popitem(last=False)
             except ProtocolError as exc:
                 self._faults.append(str(exc))
                 self._cv.notify_all()
@@ -263,7 +305,47 @@ class RosEnvironment(SymbolicEnvironment):
         self.state = state
         self._observed = (graph, g.nodes, g.edges)
         self._view = (state, graph, g.nodes, g.edges)
+        self._shown_ts = g.timestamp
         return graph
+
+    # -- ground-truth mode (a perceiving simulator; robosr.ros.observed drives these) -----------
+    def shown_truth(self) -> P.TruthGraph:
+        """The ``/robosr/ground_truth`` message of the state shown now."""
+        with self._cv:
+            truth = self._truths.get(self._shown_ts)
+        if truth is None:
+            raise ProtocolError(f"no {P.GROUND_TRUTH} message for the graph of timestamp {self._shown_ts}")
+        return truth
+
+    def perceived(self, truth: P.TruthGraph) -> SceneGraph:
+        """The ``/scene_graph`` graph published with ``truth`` (same timestamp): what the agent sees."""
+        ts = truth.graph.timestamp
+        if not self._wait_for(lambda: ts in self._perceived, self.timing.graph_timeout):
+            raise InfrastructureError(f"no {P.SCENE_GRAPH} with the timestamp {ts} of the {P.GROUND_TRUTH} message "
+                                      f"within {self.timing.graph_timeout} s")
+        with self._cv:
+            return self._graph_of(self._perceived[ts])
+
+    def take_turn(self, turn: int, request: bool) -> P.TruthGraph:
+        """Wait for the simulator's turn ``turn`` (asking for it on ``/robosr/frame_request`` if ``request``:
+        the last command was not executed, so the simulator has not started a turn) and show its state."""
+        def reached() -> bool:
+            g = self._graph
+            t = self._truths.get(g.timestamp) if g is not None else None
+            return t is not None and t.turn >= turn
+
+        if request:
+            self.transport.publish(P.FRAME_REQUEST, P.frame_request_payload(turn))
+        if not self._wait_for(reached, self.timing.graph_timeout):
+            raise InfrastructureError(f"the simulator did not start turn {turn} within {self.timing.graph_timeout} s"
+                                      + (f" of {P.FRAME_REQUEST}" if request else " of the executed command"))
+        g = self.latest()
+        self._show(g)
+        return self.shown_truth()
+
+    def spoken(self, grounded: str, text: str) -> None:
+        """The runner grounded the agent's ``text`` as ``grounded``: publish ``text`` (the simulator grounds it)."""
+        self._spoken = (grounded, text)
 
     def view(self) -> tuple[SceneGraph, tuple[str, ...], tuple[str, ...]]:
         if self._observed is None:
@@ -297,7 +379,9 @@ class RosEnvironment(SymbolicEnvironment):
         assert self._initial is not None
         self.transport.publish(P.SCENE_GRAPH_INIT, P.graph_payload(self._initial.nodes, self._initial.edges,
                                                                    self._initial.timestamp))
-        self.transport.publish(P.INSTRUCTION, command)
+        said = self._spoken
+        self.transport.publish(P.INSTRUCTION, said[1] if said is not None and said[0] == command else command)
+        self._spoken = None
         triggered = self._wait_for(lambda: self._trigger_seq > trig0, self.timing.trigger_timeout)
         if triggered and self.timing.post_trigger:
             time.sleep(self.timing.post_trigger)
@@ -342,6 +426,8 @@ class RosEnvironment(SymbolicEnvironment):
         self._over_at = time.monotonic()
         try:
             g = self.latest()
+            if self.ground_truth:  # the agent's last view, not the evaluator's truth
+                g = self._perceived.get(g.timestamp, g)
         except InfrastructureError:
             g = P.WireGraph(0, (), ())
         with contextlib.suppress(TransportError):

@@ -9,10 +9,15 @@ with the world model.  What this adds is the machinery's failures: an
 :class:`~robosr.errors.InfrastructureError` while waiting for the task or
 during a command ends the episode as ``infrastructure`` (unfinished, not the
 agent's, re-run on resume), with an ``error`` step for the turn that failed.
+In ground-truth mode (a perceiving simulator) the agent's view is
+:class:`~robosr.ros.observed.RosObservation`, the runner's ``observe=`` seam, so
+the records are those of the in-process ``--observe perception`` runner; the
+world's displacements are put on the steps whose observation followed them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import TYPE_CHECKING
 
@@ -58,11 +63,20 @@ def run_env_episode(task: Task, agent: Agent, env: RosEnvironment, *, mode: Mode
     except InfrastructureError as exc:
         error = _infra(exc)
         SymbolicEnvironment.reset(env, task)  # the task's own initial state, for an unscored record
-    run = R.EpisodeRun(task, agent, env, mode, shown, budget, seed, 0.0)
+    observe = None
+    if error is None and env.ground_truth:
+        from robosr.ros.observed import RosObservation
+
+        observe = RosObservation(env)
+    try:
+        run = R.EpisodeRun(task, agent, env, mode, shown, budget, seed, 0.0, observe)
+    except InfrastructureError as exc:  # the first perceived graph never came
+        error = _infra(exc)
+        run = R.EpisodeRun(task, agent, env, mode, shown, budget, seed, 0.0)
     if error is not None:
         run.error, run.end = error, EndReason.INFRASTRUCTURE
     else:
-        R.reset_agent(run, task.graph)
+        R.reset_agent(run, task.graph if run.session is None else run.session.first)
     if run.end is None:
         loop = R.reference_loop if mode is Mode.REFERENCE else R.robosr_loop
         try:
@@ -72,6 +86,10 @@ def run_env_episode(task: Task, agent: Agent, env: RosEnvironment, *, mode: Mode
             _, nodes, edges = env.view()
             run.steps.append(StepRecord(len(run.steps), nodes, edges, "", env.last_command, StepStatus.ERROR,
                                         message=run.error))
+    perturbations = getattr(run.session, "perturbations", None)
+    if perturbations:
+        run.steps = [dataclasses.replace(s, perturbation=perturbations[s.index]) if s.index in perturbations else s
+                     for s in run.steps]
     return R.finish_episode(run, t_start, time.perf_counter())
 
 

@@ -7,7 +7,11 @@ JSON protocol.  With ``transport="rclpy"`` both nodes are ROS 2 nodes (DDS);
 the CLI runs them inside a loopback-only network namespace.  Records go to
 ``episodes.jsonl`` (resumable, like the in-process runner), with
 ``summary.json``/``table.md`` from the same report code and the per-command
-round-trip latencies in ``ros_latency.json``.
+round-trip latencies in ``ros_latency.json``.  With ``observe`` (a
+:class:`robosr.sim.observer.Perception`: ``--observe perception``) the simulator
+node publishes the perceived graphs and the agent side checks and scores on its
+ground-truth channel; ``perturb_p`` lets the world displace objects as commands
+complete (:mod:`robosr.ros.sim_view`).
 """
 
 from __future__ import annotations
@@ -68,6 +72,7 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
                      transport: str = "rosbridge", sim_timing: SimTiming = FAST_SIM,
                      agent_timing: AgentTiming = FAST_AGENT, env_factory: Callable[[], Any] | None = None,
                      on_episode: Callable[[EpisodeRecord], None] | None = None, profile: str | None = None,
+                     observe: Any = None, perturb_p: float = 0.0,
                      ) -> tuple[list[EpisodeRecord], list[SimEpisode], list[float]]:
     """Run ``tasks`` through a simulator node and the agent side over ``transport``; returns
     ``(records, simulator log, per-command latencies in s)``."""
@@ -81,7 +86,8 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
         shown_tasks = [dataclasses.replace(t, instruction=instructions[t.number])
                        if t.number is not None and t.number in instructions else t for t in tasks]
     sim_side, agent_side = _pair(transport)
-    sim_kwargs: dict[str, Any] = {"timing": sim_timing, "profile": prof.value}
+    sim_kwargs: dict[str, Any] = {"timing": sim_timing, "profile": prof.value, "perception": observe,
+                                  "perturb_p": perturb_p, "seed": seed}
     if env_factory is not None:
         sim_kwargs["env_factory"] = env_factory
     sim = SimNode(sim_side, shown_tasks, **sim_kwargs)
@@ -95,7 +101,8 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
             sim_error.append(exc)
 
     node = AgentNode(agent_side, agent, tasks=list(tasks), mode=mode, seed=seed, max_steps=max_steps,
-                     timing=agent_timing, on_episode=on_episode, in_order=True, profile=prof.value)
+                     timing=agent_timing, on_episode=on_episode, in_order=True, profile=prof.value,
+                     ground_truth=observe is not None or perturb_p > 0)
     thread = threading.Thread(target=play, name="robosr-sim", daemon=True)
     thread.start()
     try:
@@ -115,7 +122,7 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
                       mode: Mode | str = Mode.REFERENCE, seed: int = 0, out_dir: str | Path,
                       instructions: Mapping[int, str] | None = None, max_steps: int | None = None,
                       transport: str = "rosbridge", on_episode: Callable[[EpisodeRecord], None] | None = None,
-                      plots: bool = False, profile: str | None = None) -> dict[str, Any]:
+                      plots: bool = False, profile: str | None = None, observe: Any = None) -> dict[str, Any]:
     """``robosr bench gsr --env ros``: resumable like :func:`~robosr.bench.runner.run_benchmark`."""
     from robosr.agents.base import agent_config
     from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
@@ -131,7 +138,7 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     options = dataclasses.asdict(cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions, prof)
+    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions, prof, observe)
     config["env"] = f"ros:{transport}"
     _check_run_file(out, config)
     path = out / EPISODES
@@ -152,7 +159,7 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
 
         _, sim_logs, latencies = run_ros_episodes(todo, cfg.build(), mode=mode, seed=seed, max_steps=budget,
                                                   instructions=instructions, transport=transport, on_episode=finish,
-                                                  profile=prof.value)
+                                                  profile=prof.value, observe=observe)
         atomic_write_json(out / "ros_latency.json", {"transport": transport, **latency_summary(latencies),
                                                      "simulator": [s.status.value for s in sim_logs]})
     records = [done[t.id] for t in tasks if t.id in done]

@@ -26,6 +26,8 @@ AGENT_OVER = "/agent_over"
 SCENE_GRAPH_INIT = "/scene_graph_init"
 SKILL_REQUEST = "/robosr/skill_request"
 SKILL_RESULT = "/robosr/skill_result"
+GROUND_TRUTH = "/robosr/ground_truth"  # a perceiving simulator's true state, for the evaluator (not the agent)
+FRAME_REQUEST = "/robosr/frame_request"  # the evaluator asks a perceiving simulator for the next turn's frame
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,7 +42,8 @@ class TopicSpec:
 TOPICS: dict[str, TopicSpec] = {t.name: t for t in (
     TopicSpec(SCENE_GRAPH, STRING), TopicSpec(TASK_CMD, STRING), TopicSpec(INSTRUCTION, STRING),
     TopicSpec(AGENT_TRIGGER, BOOL), TopicSpec(AGENT_OVER, STRING), TopicSpec(SCENE_GRAPH_INIT, STRING, 1),
-    TopicSpec(SKILL_REQUEST, STRING), TopicSpec(SKILL_RESULT, STRING),
+    TopicSpec(SKILL_REQUEST, STRING), TopicSpec(SKILL_RESULT, STRING), TopicSpec(GROUND_TRUTH, STRING),
+    TopicSpec(FRAME_REQUEST, STRING),
 )}
 
 _TYPE_ALIASES = {"std_msgs/String": STRING, "std_msgs/msg/String": STRING,
@@ -142,6 +145,83 @@ def parse_graph_payload(text: str, topic: str = SCENE_GRAPH) -> WireGraph:
     return WireGraph(int(ts), out[0], out[1])
 
 
+# -- /robosr/ground_truth and /robosr/frame_request ----------------------------------------------
+TRUTH_FORMAT = "robosr.ground_truth"
+TRUTH_VERSION = 1
+_TRUTH_KEYS = {"format", "version", "timestamp", "nodes", "edges", "turn", "grounding", "perturbation"}
+
+
+@dataclass(frozen=True, slots=True)
+class TruthGraph:
+    """One ``/robosr/ground_truth`` message: the true graph behind the ``/scene_graph`` message of the same
+    timestamp, the simulator's perception turn, how it grounds perceived names (perceived -> true) and the
+    displacement the world made as this turn began (``(kind, command)``), if any."""
+
+    graph: WireGraph
+    turn: int
+    grounding: tuple[tuple[str, str], ...] = ()
+    perturbation: tuple[str, str] | None = None
+
+
+def truth_payload(truth: TruthGraph) -> str:
+    doc = {"format": TRUTH_FORMAT, "version": TRUTH_VERSION, **truth.graph.doc(), "turn": truth.turn,
+           "grounding": dict(truth.grounding),
+           "perturbation": None if truth.perturbation is None else
+           {"kind": truth.perturbation[0], "command": truth.perturbation[1]}}
+    return json.dumps(doc, ensure_ascii=False, separators=(",", ":"))
+
+
+def _json_object(text: str, topic: str) -> dict[str, Any]:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ProtocolError(f"{topic}: not valid JSON ({exc.msg} at char {exc.pos}): {text!r:.120}") from None
+    if not isinstance(doc, dict):
+        raise ProtocolError(f"{topic}: expected a JSON object, got {type(doc).__name__}")
+    return doc
+
+
+def _turn(doc: dict[str, Any], topic: str) -> int:
+    turn = doc.get("turn")
+    if isinstance(turn, bool) or not isinstance(turn, int) or turn < 0:
+        raise ProtocolError(f"{topic}: 'turn' must be an integer >= 0, got {turn!r}")
+    return turn
+
+
+def parse_truth_payload(text: str) -> TruthGraph:
+    """Strict reading of a ``/robosr/ground_truth`` message (unknown keys and other versions rejected)."""
+    doc = _json_object(text, GROUND_TRUTH)
+    unknown = set(doc) - _TRUTH_KEYS
+    if unknown:
+        raise ProtocolError(f"{GROUND_TRUTH}: unknown keys {sorted(unknown)}; expected {sorted(_TRUTH_KEYS)}")
+    if doc.get("format") != TRUTH_FORMAT or doc.get("version") != TRUTH_VERSION:
+        raise ProtocolError(f"{GROUND_TRUTH}: expected format {TRUTH_FORMAT!r} version {TRUTH_VERSION}, got "
+                            f"{doc.get('format')!r} version {doc.get('version')!r}")
+    graph = parse_graph_payload(json.dumps({k: doc.get(k) for k in ("timestamp", "nodes", "edges")}), GROUND_TRUTH)
+    grounding = doc.get("grounding")
+    if not isinstance(grounding, dict) or not all(isinstance(k, str) and isinstance(v, str)
+                                                  for k, v in grounding.items()):
+        raise ProtocolError(f"{GROUND_TRUTH}: 'grounding' must map perceived names to true names, got {grounding!r:.80}")
+    pert = doc.get("perturbation")
+    if pert is not None and not (isinstance(pert, dict) and set(pert) == {"kind", "command"}
+                                 and all(isinstance(v, str) for v in pert.values())):
+        raise ProtocolError(f"{GROUND_TRUTH}: 'perturbation' must be null or {{kind, command}}, got {pert!r:.80}")
+    return TruthGraph(graph, _turn(doc, GROUND_TRUTH), tuple(sorted(grounding.items())),
+                      None if pert is None else (pert["kind"], pert["command"]))
+
+
+def frame_request_payload(turn: int) -> str:
+    return json.dumps({"turn": turn})
+
+
+def parse_frame_request(text: str) -> int:
+    """The turn a ``/robosr/frame_request`` asks a frame for."""
+    doc = _json_object(text, FRAME_REQUEST)
+    if set(doc) != {"turn"}:
+        raise ProtocolError(f"{FRAME_REQUEST}: expected {{\"turn\": N}}, got keys {sorted(doc)}")
+    return _turn(doc, FRAME_REQUEST)
+
+
 # -- /agent_over -------------------------------------------------------------------------------
 OVER_MARK = "Current Scene Graph: Current scene graph: "
 
@@ -160,8 +240,9 @@ def parse_agent_over(text: str) -> tuple[str, WireGraph | None]:
 
 
 __all__ = [
-    "AGENT_OVER", "AGENT_TRIGGER", "BOOL", "INSTRUCTION", "SCENE_GRAPH", "SCENE_GRAPH_INIT", "SKILL_REQUEST",
+    "AGENT_OVER", "AGENT_TRIGGER", "BOOL", "FRAME_REQUEST", "GROUND_TRUTH", "INSTRUCTION", "SCENE_GRAPH", "SCENE_GRAPH_INIT", "SKILL_REQUEST",
     "SKILL_RESULT", "STRING", "TASK_CMD", "TOPICS", "TopicSpec", "WireGraph", "agent_over_text", "canonical_type",
-    "check_data", "collapse", "graph_payload", "parse_agent_over", "parse_graph_payload", "parse_task_cmd", "spec",
-    "task_cmd_text",
+    "TruthGraph", "check_data", "collapse", "frame_request_payload", "graph_payload", "parse_agent_over",
+    "parse_frame_request", "parse_graph_payload", "parse_task_cmd", "parse_truth_payload", "spec", "task_cmd_text",
+    "truth_payload",
 ]

@@ -11,6 +11,10 @@ the step's outcome is ``executed``, publish the new graph and raise
 ``/agent_trigger`` (refused, unparseable, ``no_effect`` and ``timeout``
 outcomes change nothing visible and raise nothing: the agent's wait times
 out, as on the benchmark); after ``/agent_over`` wait ``next_delay`` and go on.
+With ``perception`` and/or ``perturb_p`` (``robosr ros sim --perceive``) the node
+publishes the perception front end's belief graph and displaces objects as
+commands complete (:mod:`robosr.ros.sim_view`), with the truth on
+``/robosr/ground_truth`` for the evaluator.
 An agent that never sends ``/agent_over`` gets ``episode_timeout`` and the
 episode is logged as ``agent_timeout``.  Skill requests
 (:mod:`robosr.ros.skills`) on ``/robosr/skill_request`` are executed the same
@@ -30,8 +34,8 @@ from typing import TYPE_CHECKING, Any, cast
 from robosr.bench.env import Environment, Outcome
 from robosr.errors import ConfigError, ProtocolError
 from robosr.ros import protocol as P
+from robosr.ros.sim_view import SimView
 from robosr.ros.skills import execute_skill
-from robosr.schema.wire import to_wire
 
 if TYPE_CHECKING:
     from robosr.ros.transport import Transport
@@ -108,6 +112,9 @@ class SimNode:
     timing: SimTiming = field(default_factory=SimTiming)
     on_episode: Callable[[SimEpisode], None] | None = None
     log: Callable[[str], None] | None = None
+    perception: Any = None  # a robosr.sim.observer.Perception: publish the belief graph, not the truth
+    perturb_p: float = 0.0  # probability that the world displaces something as a command completes
+    seed: int = 0  # perception noise and displacements (the benchmark's episode seed)
 
     def __post_init__(self) -> None:
         self._events: queue.Queue[tuple[str, Any]] = queue.Queue()
@@ -119,9 +126,13 @@ class SimNode:
             self.env: Environment = cast("Environment", SymbolicEnvironment(self.profile))
         else:
             self.env = self.env_factory()
+        self.view = SimView(self.env, perception=self.perception, perturb_p=self.perturb_p, seed=self.seed)
         for topic in (P.SCENE_GRAPH, P.TASK_CMD, P.AGENT_TRIGGER, P.SKILL_RESULT):
             self.transport.advertise(topic)
-        for topic, kind in ((P.INSTRUCTION, "instruction"), (P.AGENT_OVER, "over"), (P.SKILL_REQUEST, "skill")):
+        if self.view.active:
+            self.transport.advertise(P.GROUND_TRUTH)
+        for topic, kind in ((P.INSTRUCTION, "instruction"), (P.AGENT_OVER, "over"), (P.SKILL_REQUEST, "skill"),
+                            (P.FRAME_REQUEST, "frame")):
             self.transport.subscribe(topic, self._enqueue(kind))
 
     def _enqueue(self, kind: str) -> Callable[[Any], None]:
@@ -138,8 +149,8 @@ class SimNode:
             self.log(text)
 
     def _publish_graph(self) -> None:
-        nodes, edges = to_wire(self.env.observe())
-        self.transport.publish(P.SCENE_GRAPH, P.graph_payload(nodes, edges, self._stamp()))
+        for topic, data in self.view.payloads(self._stamp()):
+            self.transport.publish(topic, data)
 
     def _wait(self, seconds: float, handle: Callable[[str, Any], bool] | None = None,
               until: Callable[[], bool] | None = None) -> bool:
@@ -185,6 +196,7 @@ class SimNode:
     def _episode(self, task: Task) -> SimEpisode:
         t0 = time.monotonic()
         self.env.reset(task)
+        self.view.start(task)
         while not self._events.empty():  # leftovers of the previous episode
             self._events.get_nowait()
         steps: list[SimStep] = []
@@ -223,13 +235,20 @@ class SimNode:
             if kind == "skill":
                 skill_or_fault(kind, data)
                 return False
+            if kind == "frame":
+                try:
+                    if self.view.request(P.parse_frame_request(P.check_data(P.FRAME_REQUEST, data))):  # type: ignore[arg-type]
+                        self._publish_graph()
+                except (ProtocolError, ConfigError) as exc:
+                    faults.append(str(exc))
+                return False
             try:
                 command = P.check_data(P.INSTRUCTION, data)
             except ProtocolError as exc:
                 faults.append(str(exc))
                 return False
             assert isinstance(command, str)
-            out = self.env.step(command.strip())
+            out = self.view.step(command.strip())
             steps.append(SimStep(command.strip(), out.status, out.message))
             self._say(f"  {command.strip()!r} -> {out.status.value} {out.message}")
             if out.status is Outcome.EXECUTED:

@@ -82,5 +82,9 @@ class PerceptionSession:
     def executed(self, text: str) -> None:
         self._executed = text
 
+    def grounding(self) -> dict[str, str]:
+        """Perceived name -> true object, as :meth:`ground` applies it now."""
+        return dict(self.env._to_true)
+
 
 __all__ = ["Perception", "PerceptionSession"]
