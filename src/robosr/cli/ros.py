@@ -63,10 +63,13 @@ def open_transport(kind: str, url: str, bridge: str, node_name: str) -> Transpor
 def ros_sim(
     configs: ConfigsOpt = None,
     generate: GenerateOpt = None,
-    seed: Annotated[int, typer.Option("--seed", help="task generation seed")] = 0,
+    seed: Annotated[int, typer.Option("--seed", help="task generation, perception noise and displacement seed (the benchmark's episode seed)")] = 0,
     transport: TransportOpt = "rosbridge",
     url: UrlOpt = "ws://127.0.0.1:9090",
     bridge: BridgeOpt = "auto",
+    perceive: Annotated[bool, typer.Option("--perceive", help="publish the perception front end's belief graph (rendered RGB-D -> perceived -> belief) instead of the true state; the truth goes to /robosr/ground_truth for the evaluator (robosr ros agent --ground-truth)")] = False,
+    noise: Annotated[str, typer.Option("--noise", help="with --perceive: clean | moderate | heavy (rendered RGB-D noise, robosr.sim.noise)")] = "moderate",
+    perturb_p: Annotated[float, typer.Option("--perturb-p", help="probability that the world displaces something (a legal move, seeded by --seed, task and turn) as a command completes; 0: never")] = 0.0,
     rate: Annotated[float, typer.Option("--rate", help="scene-graph rate (Hz)")] = 10.0,
     start_delay: Annotated[float, typer.Option("--start-delay", help="seconds between loading a config and /task_cmd")] = 2.0,
     next_delay: Annotated[float, typer.Option("--next-delay", help="seconds after /agent_over before the next config")] = 1.0,
@@ -77,11 +80,19 @@ def ros_sim(
     profile: Annotated[str, typer.Option("--profile", help="world rules: gsr (GSR-bench's validator and simulator effects) | robosr")] = "gsr",
 ) -> None:
     """Play the benchmark simulator: configs in order, graph at 10 Hz, execute /instruction, raise /agent_trigger."""
+    from robosr.errors import ConfigError
     from robosr.fsio import append_jsonl
     from robosr.ros.sim import SimEpisode, SimNode, SimTiming
     from robosr.world.profiles import profile_of
 
     profile_of(profile)
+    perception = None
+    if perceive:
+        from robosr.bench.corrupt import observation_model
+
+        perception = observation_model("perception", noise=noise)
+    elif noise != "moderate":
+        raise ConfigError("--noise needs --perceive")
     tasks = load_tasks(configs, generate, seed)
     timing = SimTiming(rate, start_delay, next_delay, settle, episode_timeout, wait_agent)
     t = open_transport(transport, url, bridge, "robosr_sim")
@@ -95,7 +106,8 @@ def ros_sim(
             doc["steps"] = [{"command": s.command, "status": s.status.value, "message": s.message} for s in rec.steps]
             append_jsonl(log, doc)
 
-    node = SimNode(t, tasks, timing=timing, on_episode=done, log=lambda s: typer.echo(s, err=True), profile=profile)
+    node = SimNode(t, tasks, timing=timing, on_episode=done, log=lambda s: typer.echo(s, err=True), profile=profile,
+                   perception=perception, perturb_p=perturb_p, seed=seed)
     try:
         logs = node.run()
     finally:
@@ -122,6 +134,7 @@ def ros_agent(
     graph_timeout: Annotated[float, typer.Option("--graph-timeout", help="no /scene_graph for this long = simulator gone (s)")] = 5.0,
     post_trigger: Annotated[float, typer.Option("--post-trigger", help="read the graph this long after the trigger (GSR-bench: 1 s)")] = 0.0,
     profile: Annotated[Optional[str], typer.Option("--profile", help="the simulator's rules: gsr | robosr (reference mode: gsr; feedback: robosr by default)")] = None,  # noqa: UP045
+    ground_truth: Annotated[bool, typer.Option("--ground-truth", help="the simulator publishes /robosr/ground_truth (robosr ros sim --perceive or --perturb-p): the agent sees /scene_graph, commands are checked and records scored on the true state")] = False,
 ) -> None:
     """Drive a simulator or robot with a robosr agent; writes the same episode records as the in-process runner."""
     from robosr.agents.base import agent_config
@@ -141,7 +154,7 @@ def ros_agent(
     t = open_transport(transport, url, bridge, "robosr_agent")
     out.parent.mkdir(parents=True, exist_ok=True)
     node = AgentNode(t, built, tasks=tasks, mode=Mode(mode), seed=seed, max_steps=max_steps, timing=timing, out=out,
-                     log=lambda s: typer.echo(s, err=True), profile=profile)
+                     log=lambda s: typer.echo(s, err=True), profile=profile, ground_truth=ground_truth)
     try:
         recs = node.run(episodes=episodes, idle_timeout=idle_timeout)
     finally:

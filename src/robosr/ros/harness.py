@@ -38,6 +38,8 @@ FAST_SIM = SimTiming(rate_hz=10.0, start_delay=0.0, next_delay=0.0, settle=0.0, 
                      subscriber_timeout=10.0)
 # the local simulator answers in milliseconds; no_effect/timeout commands (never confirmed) cost the full wait
 FAST_AGENT = AgentTiming(trigger_timeout=1.0, graph_timeout=5.0, task_timeout=30.0)
+# a perceiving simulator renders and perceives a burst of frames before each trigger (and publishes nothing meanwhile)
+PERCEIVING_AGENT = AgentTiming(trigger_timeout=30.0, graph_timeout=30.0, task_timeout=60.0)
 
 
 def latency_summary(latencies: Sequence[float]) -> dict[str, Any]:
@@ -70,7 +72,7 @@ def _pair(transport: str) -> tuple[Transport, Transport]:
 def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mode.REFERENCE, seed: int = 0,
                      max_steps: int | None = None, instructions: Mapping[int, str] | None = None,
                      transport: str = "rosbridge", sim_timing: SimTiming = FAST_SIM,
-                     agent_timing: AgentTiming = FAST_AGENT, env_factory: Callable[[], Any] | None = None,
+                     agent_timing: AgentTiming | None = None, env_factory: Callable[[], Any] | None = None,
                      on_episode: Callable[[EpisodeRecord], None] | None = None, profile: str | None = None,
                      observe: Any = None, perturb_p: float = 0.0,
                      ) -> tuple[list[EpisodeRecord], list[SimEpisode], list[float]]:
@@ -81,6 +83,8 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
 
     mode = Mode(mode)
     prof = resolve_profile(mode, profile)
+    if agent_timing is None:
+        agent_timing = FAST_AGENT if observe is None else PERCEIVING_AGENT
     shown_tasks = list(tasks)
     if instructions:
         shown_tasks = [dataclasses.replace(t, instruction=instructions[t.number])
@@ -125,9 +129,10 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
                       plots: bool = False, profile: str | None = None, observe: Any = None) -> dict[str, Any]:
     """``robosr bench gsr --env ros``: resumable like :func:`~robosr.bench.runner.run_benchmark`."""
     from robosr.agents.base import agent_config
-    from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
+    from robosr.bench.parallel import EPISODES, RUN_FILE, _check_run_file, load_episodes, run_config, secret_values
     from robosr.bench.report import build_summary, write_reports
     from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile
+    from robosr.redact import redact_json
 
     mode = Mode(mode)
     if mode is Mode.PERTURB:
@@ -140,7 +145,8 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     out.mkdir(parents=True, exist_ok=True)
     config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions, prof, observe)
     config["env"] = f"ros:{transport}"
-    _check_run_file(out, config)
+    run_doc = redact_json(config, secret_values(options))
+    pinned = [_check_run_file(out, run_doc)]  # written with the first episode, as in-process
     path = out / EPISODES
     # an episode the machinery broke is unfinished: run it again
     done = {r.task_id: r for r in load_episodes(path) if r.seed == seed and r.finished}
@@ -152,6 +158,9 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     latencies: list[float] = []
     if todo:
         def finish(rec: EpisodeRecord) -> None:
+            if not pinned[0]:
+                atomic_write_json(out / RUN_FILE, run_doc)
+                pinned[0] = True
             append_jsonl(path, episode_to_json(rec))
             done[rec.task_id] = rec
             if on_episode is not None:
@@ -168,4 +177,4 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     return summary
 
 
-__all__ = ["FAST_AGENT", "FAST_SIM", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]
+__all__ = ["FAST_AGENT", "FAST_SIM", "PERCEIVING_AGENT", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]

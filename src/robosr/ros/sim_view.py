@@ -41,8 +41,8 @@ class SimView:
     def __init__(self, env: Environment, *, perception: Any = None, perturb_p: float = 0.0, seed: int = 0) -> None:
         if not 0.0 <= perturb_p <= 1.0:
             raise ConfigError(f"perturb probability must be in [0, 1], got {perturb_p}")
-        if perturb_p > 0 and not all(hasattr(env, a) for a in ("world", "state", "set_state")):
-            raise ConfigError(f"--perturb-p needs a world-model environment (world, state, set_state); "
+        if perturb_p > 0 and not (hasattr(type(env), "world") and callable(getattr(type(env), "set_state", None))):
+            raise ConfigError(f"--perturb-p needs a world-model environment (world, set_state); "
                               f"{type(env).__name__} has none")
         self.env = env
         self.perception = perception
