@@ -12,8 +12,14 @@ side, with the ``interpreter`` agent, and prints:
   received (mean, median, p95, max, in ms), over every executed command;
 * wall time per episode.
 
+With ``--perceive`` (``--noise clean|moderate|heavy``, default moderate) the simulator node publishes the
+perception front end's belief graphs (``robosr ros sim --perceive``) and the in-process reference is the
+``--observe perception`` runner: it prints Task Progress over ROS next to in-process perception TP, and the
+per-command round trip with perception on (it includes the simulator's render + perceive burst).
+
 The simulator runs at 10 Hz with no start/next delays (GSR-bench's 2 s / 1 s are waits, not work).
-Usage: ``python benchmarks/bench_ros.py [--generate N] [--agent NAME] [--transport rosbridge|rclpy|both]``
+Usage: ``python benchmarks/bench_ros.py [--generate N] [--agent NAME] [--transport rosbridge|rclpy|both]
+[--perceive [--noise LEVEL]]``
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import time
 
 from robosr.agents.base import build_agent
 from robosr.bench.runner import run_episode
-from robosr.ros.harness import FAST_AGENT, FAST_SIM, latency_summary, run_ros_episodes
+from robosr.ros.harness import FAST_AGENT, FAST_SIM, PERCEIVING_AGENT, latency_summary, run_ros_episodes
 from robosr.tasks.generate import generate_tasks
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 
@@ -46,15 +52,22 @@ def _tp(recs: list) -> float:
     return sum(defined) / max(1, len(defined))
 
 
-def measure(transport: str, agent: str, per_cell: int) -> dict:
-    tasks = load_gsr_tasks(sample_configs_path()) + generate_tasks(per_cell, 0)
-    ref = [run_episode(t, build_agent(agent)) for t in tasks]
+def measure(transport: str, agent: str, per_cell: int, noise: str | None = None) -> dict:
+    tasks = load_gsr_tasks(sample_configs_path()) + (generate_tasks(per_cell, 0) if per_cell else [])
+    observe = None
+    if noise is not None:
+        from robosr.sim.observer import Perception
+
+        observe = Perception(noise)
+    ref = [run_episode(t, build_agent(agent), observe=observe) for t in tasks]
     t0 = time.perf_counter()
     recs, sims, lat = run_ros_episodes(tasks, build_agent(agent), transport=transport, sim_timing=FAST_SIM,
-                                       agent_timing=FAST_AGENT)
+                                       agent_timing=FAST_AGENT if observe is None else PERCEIVING_AGENT,
+                                       observe=observe)
     wall = time.perf_counter() - t0
     equal = [_key(a) == _key(b) for a, b in zip(ref, recs, strict=True)]
-    return {"transport": transport, "agent": agent, "episodes": len(recs), "records_equal": sum(equal),
+    return {"transport": transport, "agent": agent, "perception": noise, "episodes": len(recs),
+            "records_equal": sum(equal),
             "task_progress_ros": _tp(recs), "task_progress_in_process": _tp(ref),
             "simulator": sorted({s.status.value for s in sims}), "latency": latency_summary(lat),
             "seconds_per_episode": wall / len(recs)}
@@ -64,7 +77,7 @@ def _rclpy_in_netns(args: argparse.Namespace) -> dict | str:
     if importlib.util.find_spec("rclpy") is None:
         return "skipped: the ROS 2 wheels are not installed"
     if os.environ.get("ROBOSR_NETNS"):
-        return measure("rclpy", args.agent, args.generate)
+        return measure("rclpy", args.agent, args.generate, args.noise if args.perceive else None)
     from robosr.ros.rclpy_transport import netns_available, netns_command, ros_environment
 
     why = netns_available()
@@ -73,7 +86,7 @@ def _rclpy_in_netns(args: argparse.Namespace) -> dict | str:
     env = ros_environment()
     env.update(ROBOSR_NETNS="1", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     cmd = [sys.executable, __file__, "--transport", "rclpy", "--agent", args.agent, "--generate", str(args.generate),
-           "--json-only"]
+           "--json-only", "--noise", args.noise] + (["--perceive"] if args.perceive else [])
     out = subprocess.run(netns_command(cmd), capture_output=True, text=True, env=env, timeout=300)
     if out.returncode != 0:
         return f"failed: {out.stderr.strip()[-400:]}"
@@ -86,10 +99,12 @@ def main() -> None:
     ap.add_argument("--agent", default="interpreter")
     ap.add_argument("--transport", choices=("rosbridge", "rclpy", "both"), default="both")
     ap.add_argument("--json-only", action="store_true")
+    ap.add_argument("--perceive", action="store_true", help="the simulator publishes perceived graphs")
+    ap.add_argument("--noise", default="moderate", choices=("clean", "moderate", "heavy"))
     args = ap.parse_args()
     res: dict = {}
     if args.transport in ("rosbridge", "both"):
-        res["rosbridge"] = measure("rosbridge", args.agent, args.generate)
+        res["rosbridge"] = measure("rosbridge", args.agent, args.generate, args.noise if args.perceive else None)
     if args.transport in ("rclpy", "both"):
         res["rclpy"] = _rclpy_in_netns(args)
     if not args.json_only:
@@ -98,7 +113,8 @@ def main() -> None:
                 print(f"{name:9s}: {r}")
                 continue
             lat = r["latency"]
-            print(f"{name:9s}: {r['records_equal']}/{r['episodes']} records equal to in-process, "
+            seen = f" [perception {r['perception']}]" if r["perception"] else ""
+            print(f"{name:9s}{seen}: {r['records_equal']}/{r['episodes']} records equal to in-process, "
                   f"TP {r['task_progress_ros']:.3f} (in-process {r['task_progress_in_process']:.3f}); "
                   f"round trip over {lat['commands']} commands: mean {lat['mean_ms']:.2f} ms, median "
                   f"{lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms, max {lat['max_ms']:.2f} ms; "

@@ -91,6 +91,13 @@ SKIPPED = {
         "a ROS 2 node for a second terminal: it serves until stopped",
     "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST robosr ros agent --transport rclpy --agent planner --generate 2":
         "needs the ROS 2 simulator node of the line above running",
+    f"robosr ros sim --configs {SAMPLE} --perceive --noise moderate --perturb-p 0.3":
+        "a perceiving simulator node for a second terminal: it serves until stopped",
+    f"robosr ros agent --agent interpreter --configs {SAMPLE} --ground-truth --out runs/ros-perceived/episodes.jsonl":
+        "needs the perceiving simulator node of the line above; tests/ros/test_perceive.py runs both as two processes",
+    "robosr bench gsr --agent interpreter --env ros --observe perception --noise moderate --out runs/ros-perceived-bench":
+        "perceives every turn of the 9 sample episodes twice over (minutes on a shared CI core); "
+        "tests/ros/test_perceive.py runs this command on one config and compares it with the in-process run",
     "robosr bench gsr --agent planner --env ros --transport rclpy":
         "needs a loopback-only network namespace (unshare) and the ros2 wheels; tests/ros covers it",
     "robosr draw graph.json --rgb rgb.png --masks masks.png --out overlay.png":

@@ -93,6 +93,8 @@ def ros_sim(
         perception = observation_model("perception", noise=noise)
     elif noise != "moderate":
         raise ConfigError("--noise needs --perceive")
+    if not 0.0 <= perturb_p <= 1.0:
+        raise ConfigError(f"--perturb-p must be a probability in [0, 1], got {perturb_p}")
     tasks = load_tasks(configs, generate, seed)
     timing = SimTiming(rate, start_delay, next_delay, settle, episode_timeout, wait_agent)
     t = open_transport(transport, url, bridge, "robosr_sim")
