@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -25,8 +26,8 @@ from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 from tests.ros.helpers import QUICK_SIM, key
 from tests.ros.test_cli_ros import ROOT, _free_port
 
-pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
-
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
+SIM = dataclasses.replace(QUICK_SIM, episode_timeout=300.0)  # a render + perceive burst per turn
 SAMPLE = load_gsr_tasks(sample_configs_path())
 # under heavy noise: perceived graphs differ from the truth, a command the world refuses, and a repeated
 # turn (it never reaches the simulator, so the evaluator asks for its frame on /robosr/frame_request)
@@ -48,7 +49,7 @@ def _subset(tmp_path: Path, numbers: tuple[int, ...]) -> Path:
 def test_perceived_records_over_rosbridge_equal_the_in_process_perception_runner() -> None:
     ref = [run_episode(t, build_agent("interpreter"), observe=Perception("heavy")) for t in HARD]
     recs, logs, latencies = run_ros_episodes(HARD, build_agent("interpreter"), observe=Perception("heavy"),
-                                             sim_timing=QUICK_SIM)
+                                             sim_timing=SIM)
     assert [_full(r) for r in recs] == [_full(r) for r in ref]
     steps = [s for r in ref for s in r.steps]
     assert any(s.corruption is not None for s in steps)  # the agent was shown perceived graphs, not the truth
@@ -84,7 +85,7 @@ def test_bench_gsr_env_ros_observe_perception_writes_the_in_process_episodes(tmp
 def test_displacements_published_over_ros_make_the_agent_replan_and_the_episode_completes() -> None:
     agent = build_agent("interpreter")
     recs, logs, _ = run_ros_episodes(SAMPLE[:1], agent, observe=Perception("moderate"), perturb_p=0.5,
-                                     sim_timing=QUICK_SIM)
+                                     sim_timing=SIM)
     rec = recs[0]
     assert rec.finished and rec.end_reason is EndReason.AGENT_END and rec.official_success
     assert rec.perturbations  # recorded on the steps whose observation followed them
@@ -103,14 +104,13 @@ def test_two_terminals_with_a_perceiving_simulator(tmp_path: Path) -> None:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
     base = [sys.executable, "-m", "robosr.cli.main", "ros"]
     sim = subprocess.Popen(base + ["sim", "--configs", configs, "--url", url, "--perceive", "--noise", "heavy",
-                                   "--start-delay", "0.2", "--next-delay", "0", "--wait-agent", "60"],
+                                   "--start-delay", "0.2", "--next-delay", "0", "--wait-agent", "120"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     records = tmp_path / "episodes.jsonl"
     try:
         agent = subprocess.run(base + ["agent", "-a", "interpreter", "--configs", configs, "--url", url,
-                                       "--ground-truth", "--episodes", "1", "--out", str(records),
-                                       "--graph-timeout", "30"],
-                               capture_output=True, text=True, env=env, timeout=90)
+                                       "--ground-truth", "--episodes", "1", "--out", str(records)],
+                               capture_output=True, text=True, env=env, timeout=200)
         sim_out, sim_err = sim.communicate(timeout=20)
     finally:
         if sim.poll() is None:

@@ -336,8 +336,8 @@ class RosEnvironment(SymbolicEnvironment):
 
         if request:
             self.transport.publish(P.FRAME_REQUEST, P.frame_request_payload(turn))
-        if not self._wait_for(reached, self.timing.graph_timeout):
-            raise InfrastructureError(f"the simulator did not start turn {turn} within {self.timing.graph_timeout} s"
+        if not self._wait_for(reached, self.timing.trigger_timeout):  # it perceives meanwhile (graphs go on)
+            raise InfrastructureError(f"the simulator did not start turn {turn} within {self.timing.trigger_timeout} s"
                                       + (f" of {P.FRAME_REQUEST}" if request else " of the executed command"))
         g = self.latest()
         self._show(g)

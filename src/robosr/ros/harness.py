@@ -38,8 +38,9 @@ FAST_SIM = SimTiming(rate_hz=10.0, start_delay=0.0, next_delay=0.0, settle=0.0, 
                      subscriber_timeout=10.0)
 # the local simulator answers in milliseconds; no_effect/timeout commands (never confirmed) cost the full wait
 FAST_AGENT = AgentTiming(trigger_timeout=1.0, graph_timeout=5.0, task_timeout=30.0)
-# a perceiving simulator renders and perceives a burst of frames before each trigger (and publishes nothing meanwhile)
-PERCEIVING_AGENT = AgentTiming(trigger_timeout=30.0, graph_timeout=30.0, task_timeout=60.0)
+PERCEIVING_SIM = dataclasses.replace(FAST_SIM, episode_timeout=600.0)  # a burst of frames per turn
+# a perceiving simulator renders and perceives a burst of frames before each trigger (its graphs go on meanwhile)
+PERCEIVING_AGENT = AgentTiming(trigger_timeout=30.0, graph_timeout=5.0, task_timeout=60.0)
 
 
 def latency_summary(latencies: Sequence[float]) -> dict[str, Any]:
@@ -71,7 +72,7 @@ def _pair(transport: str) -> tuple[Transport, Transport]:
 
 def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mode.REFERENCE, seed: int = 0,
                      max_steps: int | None = None, instructions: Mapping[int, str] | None = None,
-                     transport: str = "rosbridge", sim_timing: SimTiming = FAST_SIM,
+                     transport: str = "rosbridge", sim_timing: SimTiming | None = None,
                      agent_timing: AgentTiming | None = None, env_factory: Callable[[], Any] | None = None,
                      on_episode: Callable[[EpisodeRecord], None] | None = None, profile: str | None = None,
                      observe: Any = None, perturb_p: float = 0.0,
@@ -85,6 +86,8 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
     prof = resolve_profile(mode, profile)
     if agent_timing is None:
         agent_timing = FAST_AGENT if observe is None else PERCEIVING_AGENT
+    if sim_timing is None:
+        sim_timing = FAST_SIM if observe is None else PERCEIVING_SIM
     shown_tasks = list(tasks)
     if instructions:
         shown_tasks = [dataclasses.replace(t, instruction=instructions[t.number])
@@ -177,4 +180,4 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     return summary
 
 
-__all__ = ["FAST_AGENT", "FAST_SIM", "PERCEIVING_AGENT", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]
+__all__ = ["FAST_AGENT", "FAST_SIM", "PERCEIVING_AGENT", "PERCEIVING_SIM", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]

@@ -148,9 +148,33 @@ class SimNode:
         if self.log is not None:
             self.log(text)
 
-    def _publish_graph(self) -> None:
-        for topic, data in self.view.payloads(self._stamp()):
+    def _publish_graph(self, stale: bool = False) -> None:
+        for topic, data in self.view.payloads(self._stamp(), stale=stale):
             self.transport.publish(topic, data)
+
+    def _busy(self, work: Callable[[], Any]) -> Any:
+        """Run ``work`` (a turn that renders and perceives: up to seconds) on a worker thread while the
+        last graphs go on at the rate, so a peer never takes the pause for a simulator that died."""
+        if self.view.perception is None:
+            return work()
+        done: list[Any] = []
+        failed: list[BaseException] = []
+
+        def run() -> None:
+            try:
+                done.append(work())
+            except BaseException as exc:  # re-raised on the node's thread
+                failed.append(exc)
+
+        worker = threading.Thread(target=run, name="robosr-sim-perceive", daemon=True)
+        worker.start()
+        while worker.is_alive():
+            worker.join(1.0 / self.timing.rate_hz)
+            if worker.is_alive():
+                self._publish_graph(stale=True)
+        if failed:
+            raise failed[0]
+        return done[0]
 
     def _wait(self, seconds: float, handle: Callable[[str, Any], bool] | None = None,
               until: Callable[[], bool] | None = None) -> bool:
@@ -237,7 +261,8 @@ class SimNode:
                 return False
             if kind == "frame":
                 try:
-                    if self.view.request(P.parse_frame_request(P.check_data(P.FRAME_REQUEST, data))):  # type: ignore[arg-type]
+                    turn = P.parse_frame_request(P.check_data(P.FRAME_REQUEST, data))  # type: ignore[arg-type]
+                    if self._busy(lambda: self.view.request(turn)):
                         self._publish_graph()
                 except (ProtocolError, ConfigError) as exc:
                     faults.append(str(exc))
@@ -248,7 +273,7 @@ class SimNode:
                 faults.append(str(exc))
                 return False
             assert isinstance(command, str)
-            out = self.view.step(command.strip())
+            out = self._busy(lambda: self.view.step(command.strip()))
             steps.append(SimStep(command.strip(), out.status, out.message))
             self._say(f"  {command.strip()!r} -> {out.status.value} {out.message}")
             if out.status is Outcome.EXECUTED:

@@ -22,6 +22,7 @@ evaluator's channel for checking commands and scoring on the truth (the agent ne
 
 from __future__ import annotations
 
+import json
 from typing import TYPE_CHECKING, Any
 
 from robosr.bench.env import Outcome, StepOutcome
@@ -54,6 +55,7 @@ class SimView:
         self._shown: tuple[tuple[str, ...], tuple[str, ...]] | None = None  # perceived wire graph of this turn
         self._perturbation: tuple[str, str] | None = None
         self.perturbations = 0
+        self._last: list[tuple[str, str]] = []  # the last tick's payloads (republished while perceiving)
 
     @property
     def active(self) -> bool:
@@ -63,6 +65,7 @@ class SimView:
     def start(self, task: Task) -> None:
         """A new episode on ``task`` (after ``env.reset(task)``): turn 0, perceived from the initial scene."""
         self._task = task
+        self._last = []
         self.turn = 0
         self._perturbation = None
         if self.perception is not None:
@@ -120,8 +123,21 @@ class SimView:
                 self._session.executed(executed)
             self._shown = self._wire(self._session.frame(self.env.observe(), fresh=True))
 
-    def payloads(self, timestamp: int) -> list[tuple[str, str]]:
-        """``(topic, data)`` of one tick: the graph shown (and, when active, the truth behind it)."""
+    def payloads(self, timestamp: int, *, stale: bool = False) -> list[tuple[str, str]]:
+        """``(topic, data)`` of one tick: the graph shown (and, when active, the truth behind it).  ``stale``:
+        the last tick's messages again with a new timestamp (while a turn is being perceived on another
+        thread: the simulator keeps publishing, the evaluator sees the turn has not started yet)."""
+        if stale:
+            out = []
+            for topic, data in self._last:
+                doc = json.loads(data)
+                doc["timestamp"] = timestamp
+                out.append((topic, json.dumps(doc, ensure_ascii=False, separators=(",", ":"))))
+            return out
+        self._last = self._payloads(timestamp)
+        return self._last
+
+    def _payloads(self, timestamp: int) -> list[tuple[str, str]]:
         nodes, edges = self._wire(self.env.observe())
         if not self.active:
             return [(P.SCENE_GRAPH, P.graph_payload(nodes, edges, timestamp))]
