@@ -19,7 +19,7 @@ per-command round trip with perception on (it includes the simulator's render + 
 
 The simulator runs at 10 Hz with no start/next delays (GSR-bench's 2 s / 1 s are waits, not work).
 Usage: ``python benchmarks/bench_ros.py [--generate N] [--agent NAME] [--transport rosbridge|rclpy|both]
-[--perceive [--noise LEVEL]]``
+[--perceive [--noise LEVEL]] [--tasks N]``
 """
 
 from __future__ import annotations
@@ -52,8 +52,9 @@ def _tp(recs: list) -> float:
     return sum(defined) / max(1, len(defined))
 
 
-def measure(transport: str, agent: str, per_cell: int, noise: str | None = None) -> dict:
+def measure(transport: str, agent: str, per_cell: int, noise: str | None = None, limit: int | None = None) -> dict:
     tasks = load_gsr_tasks(sample_configs_path()) + (generate_tasks(per_cell, 0) if per_cell else [])
+    tasks = tasks[:limit] if limit else tasks
     observe = None
     if noise is not None:
         from robosr.sim.observer import Perception
@@ -77,7 +78,7 @@ def _rclpy_in_netns(args: argparse.Namespace) -> dict | str:
     if importlib.util.find_spec("rclpy") is None:
         return "skipped: the ROS 2 wheels are not installed"
     if os.environ.get("ROBOSR_NETNS"):
-        return measure("rclpy", args.agent, args.generate, args.noise if args.perceive else None)
+        return measure("rclpy", args.agent, args.generate, args.noise if args.perceive else None, args.tasks)
     from robosr.ros.rclpy_transport import netns_available, netns_command, ros_environment
 
     why = netns_available()
@@ -86,7 +87,7 @@ def _rclpy_in_netns(args: argparse.Namespace) -> dict | str:
     env = ros_environment()
     env.update(ROBOSR_NETNS="1", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     cmd = [sys.executable, __file__, "--transport", "rclpy", "--agent", args.agent, "--generate", str(args.generate),
-           "--json-only", "--noise", args.noise] + (["--perceive"] if args.perceive else [])
+           "--json-only", "--noise", args.noise, "--tasks", str(args.tasks or 0)] + (["--perceive"] if args.perceive else [])
     out = subprocess.run(netns_command(cmd), capture_output=True, text=True, env=env, timeout=300)
     if out.returncode != 0:
         return f"failed: {out.stderr.strip()[-400:]}"
@@ -101,10 +102,12 @@ def main() -> None:
     ap.add_argument("--json-only", action="store_true")
     ap.add_argument("--perceive", action="store_true", help="the simulator publishes perceived graphs")
     ap.add_argument("--noise", default="moderate", choices=("clean", "moderate", "heavy"))
+    ap.add_argument("--tasks", type=int, default=0, help="only the first N tasks (0: all)")
     args = ap.parse_args()
     res: dict = {}
     if args.transport in ("rosbridge", "both"):
-        res["rosbridge"] = measure("rosbridge", args.agent, args.generate, args.noise if args.perceive else None)
+        res["rosbridge"] = measure("rosbridge", args.agent, args.generate, args.noise if args.perceive else None,
+                                   args.tasks)
     if args.transport in ("rclpy", "both"):
         res["rclpy"] = _rclpy_in_netns(args)
     if not args.json_only:

@@ -119,7 +119,7 @@ class RosEnvironment(SymbolicEnvironment):
         self._observed: tuple[SceneGraph, tuple[str, ...], tuple[str, ...]] | None = None
         self.last_command: str | None = None  # the command being executed (for a record of a failed turn)
         self._initial: P.WireGraph | None = None
-        self._shown_ts = -1
+        self._shown_truth: P.TruthGraph | None = None
         self._over_sent = True
         self._pending: tuple[int | None, str, P.WireGraph] | None = None
         self._current_cmd: tuple[int | None, str] | None = None
@@ -305,16 +305,16 @@ class RosEnvironment(SymbolicEnvironment):
         self.state = state
         self._observed = (graph, g.nodes, g.edges)
         self._view = (state, graph, g.nodes, g.edges)
-        self._shown_ts = g.timestamp
+        with self._cv:
+            self._shown_truth = self._truths.get(g.timestamp)  # kept: the agent may think longer than _KEEP ticks
         return graph
 
     # -- ground-truth mode (a perceiving simulator; robosr.ros.observed drives these) -----------
     def shown_truth(self) -> P.TruthGraph:
         """The ``/robosr/ground_truth`` message of the state shown now."""
-        with self._cv:
-            truth = self._truths.get(self._shown_ts)
+        truth = self._shown_truth
         if truth is None:
-            raise ProtocolError(f"no {P.GROUND_TRUTH} message for the graph of timestamp {self._shown_ts}")
+            raise ProtocolError(f"no {P.GROUND_TRUTH} message behind the graph shown (not in ground-truth mode?)")
         return truth
 
     def perceived(self, truth: P.TruthGraph) -> SceneGraph:
