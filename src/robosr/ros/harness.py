@@ -7,7 +7,11 @@ JSON protocol.  With ``transport="rclpy"`` both nodes are ROS 2 nodes (DDS);
 the CLI runs them inside a loopback-only network namespace.  Records go to
 ``episodes.jsonl`` (resumable, like the in-process runner), with
 ``summary.json``/``table.md`` from the same report code and the per-command
-round-trip latencies in ``ros_latency.json``.
+round-trip latencies in ``ros_latency.json``.  With ``observe`` (a
+:class:`robosr.sim.observer.Perception`: ``--observe perception``) the simulator
+node publishes the perceived graphs and the agent side checks and scores on its
+ground-truth channel; ``perturb_p`` lets the world displace objects as commands
+complete (:mod:`robosr.ros.sim_view`).
 """
 
 from __future__ import annotations
@@ -34,6 +38,9 @@ FAST_SIM = SimTiming(rate_hz=10.0, start_delay=0.0, next_delay=0.0, settle=0.0, 
                      subscriber_timeout=10.0)
 # the local simulator answers in milliseconds; no_effect/timeout commands (never confirmed) cost the full wait
 FAST_AGENT = AgentTiming(trigger_timeout=1.0, graph_timeout=5.0, task_timeout=30.0)
+PERCEIVING_SIM = dataclasses.replace(FAST_SIM, episode_timeout=600.0)  # a burst of frames per turn
+# a perceiving simulator renders and perceives a burst of frames before each trigger (its graphs go on meanwhile)
+PERCEIVING_AGENT = AgentTiming(trigger_timeout=30.0, graph_timeout=5.0, task_timeout=60.0)
 
 
 def latency_summary(latencies: Sequence[float]) -> dict[str, Any]:
@@ -65,9 +72,10 @@ def _pair(transport: str) -> tuple[Transport, Transport]:
 
 def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mode.REFERENCE, seed: int = 0,
                      max_steps: int | None = None, instructions: Mapping[int, str] | None = None,
-                     transport: str = "rosbridge", sim_timing: SimTiming = FAST_SIM,
-                     agent_timing: AgentTiming = FAST_AGENT, env_factory: Callable[[], Any] | None = None,
+                     transport: str = "rosbridge", sim_timing: SimTiming | None = None,
+                     agent_timing: AgentTiming | None = None, env_factory: Callable[[], Any] | None = None,
                      on_episode: Callable[[EpisodeRecord], None] | None = None, profile: str | None = None,
+                     observe: Any = None, perturb_p: float = 0.0,
                      ) -> tuple[list[EpisodeRecord], list[SimEpisode], list[float]]:
     """Run ``tasks`` through a simulator node and the agent side over ``transport``; returns
     ``(records, simulator log, per-command latencies in s)``."""
@@ -76,12 +84,17 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
 
     mode = Mode(mode)
     prof = resolve_profile(mode, profile)
+    if agent_timing is None:
+        agent_timing = FAST_AGENT if observe is None else PERCEIVING_AGENT
+    if sim_timing is None:
+        sim_timing = FAST_SIM if observe is None else PERCEIVING_SIM
     shown_tasks = list(tasks)
     if instructions:
         shown_tasks = [dataclasses.replace(t, instruction=instructions[t.number])
                        if t.number is not None and t.number in instructions else t for t in tasks]
     sim_side, agent_side = _pair(transport)
-    sim_kwargs: dict[str, Any] = {"timing": sim_timing, "profile": prof.value}
+    sim_kwargs: dict[str, Any] = {"timing": sim_timing, "profile": prof.value, "perception": observe,
+                                  "perturb_p": perturb_p, "seed": seed}
     if env_factory is not None:
         sim_kwargs["env_factory"] = env_factory
     sim = SimNode(sim_side, shown_tasks, **sim_kwargs)
@@ -95,7 +108,8 @@ def run_ros_episodes(tasks: Sequence[Task], agent: Any, *, mode: Mode | str = Mo
             sim_error.append(exc)
 
     node = AgentNode(agent_side, agent, tasks=list(tasks), mode=mode, seed=seed, max_steps=max_steps,
-                     timing=agent_timing, on_episode=on_episode, in_order=True, profile=prof.value)
+                     timing=agent_timing, on_episode=on_episode, in_order=True, profile=prof.value,
+                     ground_truth=observe is not None or perturb_p > 0)
     thread = threading.Thread(target=play, name="robosr-sim", daemon=True)
     thread.start()
     try:
@@ -115,12 +129,13 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
                       mode: Mode | str = Mode.REFERENCE, seed: int = 0, out_dir: str | Path,
                       instructions: Mapping[int, str] | None = None, max_steps: int | None = None,
                       transport: str = "rosbridge", on_episode: Callable[[EpisodeRecord], None] | None = None,
-                      plots: bool = False, profile: str | None = None) -> dict[str, Any]:
+                      plots: bool = False, profile: str | None = None, observe: Any = None) -> dict[str, Any]:
     """``robosr bench gsr --env ros``: resumable like :func:`~robosr.bench.runner.run_benchmark`."""
     from robosr.agents.base import agent_config
-    from robosr.bench.parallel import EPISODES, _check_run_file, load_episodes, run_config
+    from robosr.bench.parallel import EPISODES, RUN_FILE, _check_run_file, load_episodes, run_config, secret_values
     from robosr.bench.report import build_summary, write_reports
     from robosr.bench.runner import DEFAULT_MAX_STEPS, resolve_profile
+    from robosr.redact import redact_json
 
     mode = Mode(mode)
     if mode is Mode.PERTURB:
@@ -131,9 +146,10 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     options = dataclasses.asdict(cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions, prof)
+    config = run_config(agent_name, options, mode, seed, budget, 0.0, instructions, prof, observe)
     config["env"] = f"ros:{transport}"
-    _check_run_file(out, config)
+    run_doc = redact_json(config, secret_values(options))
+    pinned = [_check_run_file(out, run_doc)]  # written with the first episode, as in-process
     path = out / EPISODES
     # an episode the machinery broke is unfinished: run it again
     done = {r.task_id: r for r in load_episodes(path) if r.seed == seed and r.finished}
@@ -145,6 +161,9 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     latencies: list[float] = []
     if todo:
         def finish(rec: EpisodeRecord) -> None:
+            if not pinned[0]:
+                atomic_write_json(out / RUN_FILE, run_doc)
+                pinned[0] = True
             append_jsonl(path, episode_to_json(rec))
             done[rec.task_id] = rec
             if on_episode is not None:
@@ -152,7 +171,7 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
 
         _, sim_logs, latencies = run_ros_episodes(todo, cfg.build(), mode=mode, seed=seed, max_steps=budget,
                                                   instructions=instructions, transport=transport, on_episode=finish,
-                                                  profile=prof.value)
+                                                  profile=prof.value, observe=observe)
         atomic_write_json(out / "ros_latency.json", {"transport": transport, **latency_summary(latencies),
                                                      "simulator": [s.status.value for s in sim_logs]})
     records = [done[t.id] for t in tasks if t.id in done]
@@ -161,4 +180,4 @@ def run_ros_benchmark(tasks: Sequence[Task], agent_name: str, agent_options: Map
     return summary
 
 
-__all__ = ["FAST_AGENT", "FAST_SIM", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]
+__all__ = ["FAST_AGENT", "FAST_SIM", "PERCEIVING_AGENT", "PERCEIVING_SIM", "latency_summary", "run_ros_benchmark", "run_ros_episodes"]
