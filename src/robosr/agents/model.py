@@ -11,9 +11,23 @@ prompt lists the commands done so far: the agent remembers its own executed
 commands (``previous_action`` with ``previous_ok``), which is its own memory,
 not privileged information.
 
+Constrained decoding (``constrained=true``, the default): every reply is generated under the
+command grammar of :mod:`robosr.lm.commands` -- an optional ``Reasoning:`` line, then ``Action:``
+and one command whose names are node ids of the observed graph in their role (something movable,
+into/onto something that receives it; ``open``/``close`` something that opens), or ``END`` -- with
+llguidance token masks (:class:`robosr.lm.constrained.GrammarLogitsProcessor`), batched, greedy or
+sampled.  So a reply always parses and names only what the agent sees; whether the command is
+*possible* or *useful* is still the model's business.  ``constrained=false`` decodes freely.
+
 Backends: ``transformers`` (local weights, batched with :meth:`ModelAgent.act_batch`)
 and ``openai`` (the same prompts to an OpenAI-compatible server such as vLLM
-serving the merged model, through the ``llm`` agent's HTTP client).  Importing this module does not import torch.
+serving the merged model, through the ``llm`` agent's HTTP client).  The openai backend constrains
+only where the server takes a grammar: ``server_grammar=structured_outputs`` (vLLM >= 0.10:
+``{"structured_outputs": {"grammar": ...}}``) or ``guided_grammar`` (older vLLM: ``{"guided_grammar":
+..., "guided_decoding_backend": "guidance"}``); the grammar is Lark in llguidance's dialect, so the
+server must use its ``guidance`` backend.  With the default ``server_grammar=off`` its replies are
+unconstrained, and the run's ``agent_settings`` say ``decoding: free``.
+Importing this module does not import torch.
 """
 
 from __future__ import annotations
@@ -42,6 +56,17 @@ class Backend(StrEnum):
     OPENAI = "openai"
 
 
+class ServerGrammar(StrEnum):
+    """How the openai backend hands the grammar to the server (vLLM's request extensions)."""
+
+    OFF = "off"
+    STRUCTURED_OUTPUTS = "structured_outputs"  # vLLM >= 0.10
+    GUIDED_GRAMMAR = "guided_grammar"  # vLLM < 0.10
+
+
+COMMAND_TOKENS = 24  # room kept for 'Action: move <subject> in <target>' after a reasoning line
+
+
 @AGENTS.register("model")
 @dataclass(frozen=True, slots=True)
 class ModelAgentConfig(AgentConfig):
@@ -63,6 +88,9 @@ class ModelAgentConfig(AgentConfig):
     api_key_env: str = "OPENAI_API_KEY"
     timeout_s: float = 120.0
     retries: int = 2  # openai backend: extra attempts on connection errors, 429 and 5xx
+    constrained: bool = True  # decode under the command grammar over the observed names
+    reasoning_tokens: int = 48  # constrained: the reasoning line's cap (0: no reasoning line)
+    server_grammar: str = ServerGrammar.OFF.value  # openai backend: off | structured_outputs | guided_grammar
 
     def build(self) -> ModelAgent:
         try:
@@ -78,7 +106,39 @@ class ModelAgentConfig(AgentConfig):
             raise ConfigError("model agent options need max_new_tokens >= 1, batch_size >= 1 and retries >= 0")
         if self.dtype not in ("float32", "bfloat16", "float16"):
             raise ConfigError(f"model agent option dtype: expected float32, bfloat16 or float16, got {self.dtype!r}")
+        if self.reasoning_tokens < 0:
+            raise ConfigError(f"model agent option reasoning_tokens must be >= 0, got {self.reasoning_tokens}")
+        try:
+            ServerGrammar(self.server_grammar)
+        except ValueError:
+            raise ConfigError(f"model agent option server_grammar: expected one of "
+                              f"{[g.value for g in ServerGrammar]}, got {self.server_grammar!r}") from None
         return ModelAgent(self, backend)
+
+    def decoding(self) -> str:
+        """``constrained`` when the replies are generated under the command grammar, else ``free``."""
+        if not self.constrained:
+            return "free"
+        if self.backend == Backend.OPENAI.value and self.server_grammar == ServerGrammar.OFF.value:
+            return "free"
+        return "constrained"
+
+    def label(self) -> str:
+        return self.decoding()
+
+    def settings(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"decoding": self.decoding(), "backend": self.backend}
+        if self.decoding() == "constrained":
+            out.update(grammar="robosr.lm.commands (observed node ids by role)", reasoning_tokens=self.grammar_reasoning())
+            if self.backend == Backend.OPENAI.value:
+                out["server_grammar"] = self.server_grammar
+        elif self.constrained:
+            out["note"] = "openai backend with server_grammar=off: the server decodes freely"
+        return out
+
+    def grammar_reasoning(self) -> int:
+        """The reasoning cap actually used: what ``max_new_tokens`` leaves after room for the command."""
+        return max(0, min(self.reasoning_tokens, self.max_new_tokens - COMMAND_TOKENS))
 
 
 _THINK = re.compile(r"<think>.*?</think>", re.DOTALL)
@@ -149,6 +209,7 @@ class _Generator:
         self.device = device
         self.model = model.to(device).eval()  # type: ignore[arg-type]
         self.torch = torch
+        self._decoder: Any = None
 
     @classmethod
     def get(cls, cfg: ModelAgentConfig) -> _Generator:
@@ -158,17 +219,29 @@ class _Generator:
             cls._cache[key] = cls(cfg)
         return cls._cache[key]
 
-    def generate(self, chats: Sequence[list[Message]], cfg: ModelAgentConfig) -> list[str]:
+    def decoder(self) -> Any:
+        if self._decoder is None:
+            from robosr.lm.constrained import GrammarDecoder
+
+            self._decoder = GrammarDecoder(self.tokenizer)
+        return self._decoder
+
+    def generate(self, chats: Sequence[list[Message]], cfg: ModelAgentConfig,
+                 grammars: Sequence[str | None] | None = None) -> list[str]:
         tok = self.tokenizer
         texts = [tok.apply_chat_template(c, tokenize=False, add_generation_prompt=True, **cfg.chat_template_kwargs)
                  for c in chats]
         enc = tok(texts, return_tensors="pt", padding=True, add_special_tokens=False).to(self.device)
         gen: dict[str, Any] = {"max_new_tokens": cfg.max_new_tokens, "pad_token_id": tok.pad_token_id,
                                "eos_token_id": tok.eos_token_id}
-        if cfg.temperature > 0:
-            gen.update(do_sample=True, temperature=cfg.temperature)
+        if cfg.temperature > 0:  # temperature only: a top-k/top-p cut could keep only forbidden tokens
+            gen.update(do_sample=True, temperature=cfg.temperature, top_p=None, top_k=None)
         else:
             gen.update(do_sample=False, temperature=None, top_p=None, top_k=None)
+        if grammars is not None and any(g is not None for g in grammars):
+            from transformers import LogitsProcessorList
+
+            gen["logits_processor"] = LogitsProcessorList([self.decoder().logits_processor(grammars, tok.eos_token_id)])
         with self.torch.inference_mode():
             out = self.model.generate(**enc, **gen)
         new = out[:, enc["input_ids"].shape[1]:]
@@ -217,9 +290,17 @@ class ModelAgent:
         elif obs.previous_action and obs.previous_ok and len(self._history) < obs.step:
             self._history.append(obs.previous_action)
 
+    def grammar(self, graph: SceneGraph) -> str | None:
+        """The reply grammar for ``graph`` (``None``: free decoding)."""
+        if self.config.decoding() != "constrained":
+            return None
+        from robosr.lm.commands import graph_command_grammar
+
+        return graph_command_grammar(graph, reasoning_tokens=self.config.grammar_reasoning())
+
     def act(self, obs: Observation) -> str:
         self._remember(obs)
-        return self.generate([self.messages(obs)])[0]
+        return self.generate([self.messages(obs)], [obs.graph])[0]
 
     def act_batch(self, observations: Sequence[Observation], histories: Sequence[Sequence[str]]) -> list[str]:
         """Replies for many episodes at once (one padded ``generate`` per ``batch_size`` prompts).
@@ -228,21 +309,50 @@ class ModelAgent:
         caller runs the episodes)."""
         if len(histories) != len(observations):
             raise ConfigError(f"act_batch: {len(observations)} observations but {len(histories)} histories")
-        return self.generate([self.messages(o, h) for o, h in zip(observations, histories)])
+        return self.generate([self.messages(o, h) for o, h in zip(observations, histories)],
+                             [o.graph for o in observations])
 
-    def generate(self, chats: Sequence[list[Message]]) -> list[str]:
+    def generate(self, chats: Sequence[list[Message]], graphs: Sequence[SceneGraph] | None = None) -> list[str]:
+        """Replies to ``chats``; with ``graphs`` (one per chat) and constrained decoding, each under its
+        graph's command grammar."""
         cfg = self.config
+        if graphs is not None and len(graphs) != len(chats):
+            raise ConfigError(f"generate: {len(chats)} chats but {len(graphs)} graphs")
+        grammars = [self.grammar(g) for g in graphs] if graphs is not None else [None] * len(chats)
         if self._client is not None:
-            raw = [self._strip(self._client.complete(c)) for c in chats]
+            raw = [self._strip(self._complete(c, g)) for c, g in zip(chats, grammars)]
         else:
             assert self._gen is not None
             raw = []
             for i in range(0, len(chats), cfg.batch_size):
-                raw.extend(self._gen.generate(chats[i:i + cfg.batch_size], cfg))
+                raw.extend(self._gen.generate(chats[i:i + cfg.batch_size], cfg, grammars[i:i + cfg.batch_size]))
         self.last_raw = raw[-1] if raw else ""
         return [normalise_reply(r) for r in raw]
+
+    def _complete(self, chat: list[Message], grammar: str | None) -> str:
+        """One request; the grammar rides in the body as the server's extension names it."""
+        assert self._client is not None
+        if grammar is None:
+            return str(self._client.complete(chat))
+        client = self._client
+        body = client.config.request_body(chat)
+        body.update(server_grammar_body(ServerGrammar(self.config.server_grammar), grammar))
+        try:
+            result = client.endpoint.complete(body, stream=False)
+        finally:
+            client.calls += client.endpoint.last_attempts
+        return str(result.text)
 
     @staticmethod
     def _strip(reply: str) -> str:
         reply = _THINK.sub("", reply)
         return reply.rsplit("</think>", 1)[1] if "</think>" in reply else reply
+
+
+def server_grammar_body(style: ServerGrammar, grammar: str) -> dict[str, Any]:
+    """The request-body extension that hands ``grammar`` (llguidance Lark) to a vLLM server."""
+    if style is ServerGrammar.STRUCTURED_OUTPUTS:
+        return {"structured_outputs": {"grammar": grammar}}
+    if style is ServerGrammar.GUIDED_GRAMMAR:
+        return {"guided_grammar": grammar, "guided_decoding_backend": "guidance"}
+    return {}

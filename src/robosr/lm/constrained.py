@@ -26,8 +26,12 @@ _KEYWORDS = {"_NOT": "not", "_EACH": "each", "_OF": "of", "_ONE": "one", "_ANY":
              "DISTINCT": "distinct", "ONLY": "only"}
 
 
-def _alts(words: Sequence[str]) -> str:
+def alternatives(words: Sequence[str]) -> str:
+    """Lark alternatives of literal strings, longest first (a name never stops at a shorter one)."""
     return " | ".join(json.dumps(w) for w in sorted(set(words), key=lambda w: (-len(w), w)))
+
+
+_alts = alternatives
 
 
 # Roles of names, narrowed per scene: what can move (subjects), receive (targets) and open (states).
@@ -148,3 +152,73 @@ class GrammarDecoder:
                 res = model(input_ids=torch.tensor([[tok]], dtype=torch.long), past_key_values=past, use_cache=True)
                 past = res.past_key_values
         return str(self.tokenizer.decode(out, skip_special_tokens=True))
+
+    def logits_processor(self, grammars: Sequence[str | None], eos_id: int | None = None) -> GrammarLogitsProcessor:
+        """A ``transformers`` logits processor constraining row ``i`` of a batched ``generate`` to ``grammars[i]``
+        (``eos_id``: the token ``generate`` stops at; default the tokenizer's EOS)."""
+        return GrammarLogitsProcessor(self, grammars, eos_id)
+
+
+class GrammarLogitsProcessor:
+    """llguidance token masks inside ``model.generate`` (batched, greedy or sampled), one matcher per row.
+
+    ``generate`` appends user processors after its own warpers, so a sampled run must not use top-k/top-p
+    (they could keep only tokens the grammar forbids): the ``model`` agent samples with temperature only.
+    A row without a grammar (``None``) is left untouched; a row whose grammar is complete (llguidance
+    stops as soon as nothing may follow) is given EOS only, so ``generate`` ends it there.
+    """
+
+    def __init__(self, decoder: GrammarDecoder, grammars: Sequence[str | None], eos_id: int | None = None) -> None:
+        import llguidance.torch as lt
+
+        llg = decoder._llg
+        self._lt = lt
+        self._vocab = int(decoder._lltok.vocab_size)
+        self.eos_id = int(decoder._lltok.eos_token if eos_id is None else eos_id)
+        self.matchers: list[Any] = []
+        for g in grammars:
+            if g is None:
+                self.matchers.append(None)
+                continue
+            m = llg.LLMatcher(decoder._lltok, llg.LLMatcher.grammar_from_lark(g))
+            if m.is_error():
+                raise ConfigError(f"decoding grammar rejected by llguidance: {m.get_error()}")
+            self.matchers.append(m)
+        self._bitmask = lt.allocate_token_bitmask(len(self.matchers), self._vocab)
+        self._prompt_len: int | None = None
+        self.rejected = 0  # tokens a matcher refused (0 unless something bypassed the mask)
+
+    def __call__(self, input_ids: Any, scores: Any) -> Any:
+        import torch
+
+        rows = range(len(self.matchers))
+        if input_ids.shape[0] != len(self.matchers):
+            raise ConfigError(f"constrained decoding: batch of {input_ids.shape[0]} rows, "
+                              f"{len(self.matchers)} grammars")
+        if self._prompt_len is None:
+            self._prompt_len = int(input_ids.shape[1])
+        else:
+            for i in rows:
+                m = self.matchers[i]
+                if m is not None and not m.is_stopped() and not m.is_error() \
+                        and not m.consume_token(int(input_ids[i, -1])):
+                    self.rejected += 1
+        live = [i for i in rows if self.matchers[i] is not None and not self.matchers[i].is_stopped()
+                and not self.matchers[i].is_error()]
+        done = [i for i in rows if self.matchers[i] is not None and i not in live]
+        if done:
+            keep = scores[done, self.eos_id].clone()
+            scores[done, :] = float("-inf")
+            scores[done, self.eos_id] = keep
+        if not live:
+            return scores
+        for i in live:
+            self._lt.fill_next_token_bitmask(self.matchers[i], self._bitmask, i)
+        width = min(scores.shape[-1], self._vocab)
+        idx = torch.tensor(live, dtype=torch.long, device=scores.device)
+        sub = scores[idx, :width]  # a copy: masked, then written back
+        self._lt.apply_token_bitmask_inplace(sub, self._bitmask[live].to(scores.device))
+        scores[idx, :width] = sub
+        if scores.shape[-1] > width:
+            scores[idx, width:] = float("-inf")
+        return scores
