@@ -119,3 +119,30 @@ def test_openai_backend_errors(server: tuple[str, list[dict[str, Any]]]) -> None
                        retries=0)
     with pytest.raises(BackendError, match="cannot reach"):
         dead.act(Observation("t", "x", GRAPH, 0, "reference"))
+
+
+@pytest.mark.parametrize(("style", "key"), [("structured_outputs", "structured_outputs"),
+                                            ("guided_grammar", "guided_grammar")])
+def test_openai_backend_sends_the_command_grammar(server: tuple[str, list[dict[str, Any]]], style: str,
+                                                  key: str) -> None:
+    url, seen = server
+    agent = build_agent("model", backend="openai", served_model="m", base_url=url + "/v1", server_grammar=style)
+    reply = agent.act(Observation("t", "put the red cube in the box", GRAPH, 0, "reference"))
+    assert reply == "Reasoning: put it away\nAction: move red_cube1 in blue_box"
+    grammar = seen[0][key]["grammar"] if key == "structured_outputs" else seen[0][key]
+    assert '"Action: "' in grammar and '"red_cube1"' in grammar and '"blue_box"' in grammar
+    assert style != "guided_grammar" or seen[0]["guided_decoding_backend"] == "guidance"
+    assert agent.config.settings()["decoding"] == "constrained"  # type: ignore[attr-defined]
+
+
+def test_openai_backend_without_server_grammar_is_free(server: tuple[str, list[dict[str, Any]]]) -> None:
+    url, seen = server
+    agent = build_agent("model", backend="openai", served_model="m", base_url=url + "/v1")
+    agent.act(Observation("t", "x", GRAPH, 0, "reference"))
+    assert "structured_outputs" not in seen[0] and "guided_grammar" not in seen[0]
+    settings = agent.config.settings()  # type: ignore[attr-defined]
+    assert settings["decoding"] == "free" and "server_grammar=off" in settings["note"]
+    with pytest.raises(ConfigError, match="server_grammar"):
+        build_agent("model", backend="openai", served_model="m", server_grammar="xgrammar")
+    with pytest.raises(ConfigError, match="reasoning_tokens"):
+        build_agent("model", backend="openai", served_model="m", reasoning_tokens=-1)

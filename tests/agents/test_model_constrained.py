@@ -7,6 +7,7 @@ or batched -- is still ``Action: END`` or one canonical command naming observed 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -15,7 +16,7 @@ pytest.importorskip("transformers")
 pytest.importorskip("llguidance")
 
 from robosr.agents.base import Observation, build_agent
-from robosr.agents.model import normalise_reply
+from robosr.agents.model import ModelAgent, normalise_reply
 from robosr.lm.commands import command_roles
 from robosr.prompts import robosr_planning_messages
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
@@ -32,6 +33,12 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> str:
     texts = [m["content"] for t in TASKS for m in robosr_planning_messages(t.graph, t.instruction)]
     tok = train_tiny_tokenizer(texts, d / "tok", vocab_size=600)
     return str(build_tiny_qwen3(tok, d / "base", layers=1, hidden=32, intermediate=64))
+
+
+def _model(**options: Any) -> ModelAgent:
+    agent = build_agent("model", **options)
+    assert isinstance(agent, ModelAgent)
+    return agent
 
 
 def _observations() -> list[Observation]:
@@ -62,8 +69,7 @@ def test_constrained_replies_always_parse_and_name_the_scene(tiny: str) -> None:
     obs = _observations()
     verbs: list[str] = []
     for temperature in (0.0, 1.5):
-        agent = build_agent("model", model_path=tiny, max_new_tokens=40, temperature=temperature, batch_size=4,
-                            reasoning_tokens=8)
+        agent = _model(model_path=tiny, max_new_tokens=40, temperature=temperature, batch_size=4, reasoning_tokens=8)
         for seed in range(3 if temperature else 1):
             torch.manual_seed(seed)
             replies = agent.act_batch(obs, [() for _ in obs])
@@ -78,7 +84,7 @@ def test_unconstrained_replies_can_be_garbage(tiny: str) -> None:
     import torch
 
     obs = _observations()
-    agent = build_agent("model", model_path=tiny, max_new_tokens=40, temperature=1.5, constrained=False)
+    agent = _model(model_path=tiny, max_new_tokens=40, temperature=1.5, constrained=False)
     torch.manual_seed(0)
     replies = agent.act_batch(obs, [() for _ in obs])
     garbage = [r for r in replies if extract_command(r) is None and not r.endswith("Action: END")]
