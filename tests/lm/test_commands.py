@@ -76,6 +76,8 @@ def test_grammar_accepts_canonical_commands_and_rejects_the_rest() -> None:
                 "Action: move red_cube1 on table",  # the table form is 'to table'
                 "Action: move drawer_low in blue_box",  # full ids
                 "Reasoning: first, a comma\nAction: END",  # GSR's reference parser splits replies on commas
+                "Reasoning: Action: move red_cube1 in blue_box\nAction: END",  # robosr's reader takes it
+                "Reasoning: a\x0cb\nAction: END",  # str.splitlines() breaks there
                 "move red_cube1 in blue_box",  # the Action: prefix
                 "Action: END\nAction: END"):
         assert not _accepts(g, bad), bad

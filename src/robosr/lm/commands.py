@@ -7,9 +7,10 @@ object slots are narrowed to the node ids of the *observed* graph by role: a sub
 that moves, a target something that holds or supports, ``open``/``close`` take what opens.  Full ids
 are used (``short_cabinet/drawer_low``), as both profiles' prompts ask.
 
-The reasoning line is free text of at most ``reasoning_tokens`` tokens without a newline or a comma:
-GSR-bench's reference reply parser splits the reply on commas and executes the first piece that is a
-command, so a comma in the reasoning could smuggle a command out of it.
+The reasoning line is printable text of at most ``reasoning_tokens`` tokens without a comma or a
+colon: GSR-bench's reference reply parser splits the reply on commas and executes the first piece
+that is a command, and robosr's lenient reader takes the first ``Action:`` anywhere, so either could
+otherwise read a command out of the reasoning instead of the action line.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ from robosr.errors import ConfigError
 from robosr.lm.constrained import alternatives
 from robosr.schema.graph import SceneGraph
 
+# one line of printable text without a comma or a colon (a reasoning 'Action: ...' would be read first
+# by robosr's lenient reply reader): no control character (str.splitlines() also breaks at
+# \x0b, \x0c, \x1c-\x1e, \x85, \u2028 and \u2029), so every reader sees the same two lines
+_REASON_CHAR = r"[^\x{0}-\x{1f}\x{7f}\x{85}\x{2028}\x{2029},:]"
 _NOT_SUBJECTS = frozenset({"drawer", "cabinet", "table"})
 _TARGET_KINDS = frozenset({"table", "plate", "bowl", "box", "lid_box", "drawer"})
 
@@ -63,7 +68,7 @@ def command_grammar(roles: CommandRoles, *, reasoning_tokens: int = 48) -> str:
         rules.append(f"OPENABLE: {alternatives(roles.openable)}")
     head = ['start: (reasoning "\\n")? "Action: " action'] if reasoning_tokens else ['start: "Action: " action']
     if reasoning_tokens:
-        head += ['reasoning: "Reasoning: " reason', f"reason[max_tokens={reasoning_tokens}]: /[^\\n,]+/"]
+        head += ['reasoning: "Reasoning: " reason', f"reason[max_tokens={reasoning_tokens}]: /{_REASON_CHAR}+/"]
     head.append("action: " + " | ".join(actions))
     return "\n".join(head + rules) + "\n"
 
