@@ -87,7 +87,7 @@ def test_clutter_scene_relations() -> None:
     cam = clutter_camera(480, 360)
     scene = build_scene(objs)
     frame, render = render_scene(scene, cam, amodal=True)
-    truth_objs = amodal_occlusion(objs, scene.owners, render, 8)
+    truth_objs = amodal_occlusion(objs, scene.owners, render)
     rules = RULE_SETS.get("full")().build()
     truth = rules.graph(truth_objs)
     rels = {e.relation for e in truth.edges}

@@ -153,7 +153,7 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     hx, hy, hz = body.half
     generic = asset is None and category not in BODIES  # no body size known: measure it
     if body.shape is Shape.BOX and body.rests_on_any_face and hy > 1.25 * max(hx, hz) and len(pts) >= 10:
-        lean = _lean(pts, camera_pos, hz)
+        lean = _lean(pts, camera_pos, (hx, hy, hz), support_y)
         span = float(np.percentile(pts[:, 1], 99) - np.percentile(pts[:, 1], 1))
         if lean is not None and tilt_min <= lean[0] <= tilt_max and \
                 span >= 0.7 * 2 * (hy * math.cos(lean[0]) + hz * math.sin(lean[0])):  # upright, leaning on something
@@ -196,11 +196,18 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     if cylinder:
         lo, hi = xz.min(0), xz.max(0)
         c = (lo + hi) / 2
-        for a in (0, 1):  # amodal completion: a partly hidden disk extends away from the camera
+        for a in (0, 1):  # amodal completion: a partly hidden (or edge-eroded) disk extends away from the camera
             e = (hi[a] - lo[a]) / 2
             if e < hx - 0.3:
                 c[a] += math.copysign(hx - e, c[a] - cam[a])
         cx, cz = float(c[0]), float(c[1])
+        r = np.hypot(pts[:, 0] - cx, pts[:, 2] - cz)
+        disk = y[(r < 0.6 * hx) & (y > p97 - TOP_BAND)]
+        if len(disk) >= 10:  # the top band's median mixes in the upper side: the disk's interior alone
+            top = float(np.median(disk))
+            if top > y_top:  # (a hollow body's interior is lower: keep the band's estimate)
+                cy += top - y_top
+                y_top = top
     else:
         cx, cz, theta, e1, e2 = _min_area_rect(xz)
         u1, u2 = np.array([math.cos(theta), math.sin(theta)]), np.array([-math.sin(theta), math.cos(theta)])
@@ -230,8 +237,16 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
                           keypoints=keypoints, score=label.score, pixels=len(pts))
 
 
-def _lean(pts: np.ndarray, camera_pos: Sequence[float], hz: float) -> tuple[float, float, tuple[float, float, float]] | None:
-    """``(tilt, yaw, centre)`` of a leaning elongated body from the principal axes of its points."""
+def _lean(pts: np.ndarray, camera_pos: Sequence[float], half: tuple[float, float, float],
+          support_y: float | None = None) -> tuple[float, float, tuple[float, float, float]] | None:
+    """``(tilt, yaw, centre)`` of a leaning flat body (a book) from its points.
+
+    A body tilted by ``tilt`` towards its local +z has the face normal ``(sin yaw cos tilt, -sin tilt,
+    cos yaw cos tilt)``; the least principal axis of the points starts it, and the orientation whose
+    box around the points is smallest refines it (the seen side faces of a thin body bias PCA).  The
+    centre is completed amodally with the body's size: along the width the hidden part lies away from the camera; along the height, at the
+    bottom when the lowest point is clear of the support, else at the top; and ``half[2]`` behind
+    the seen face."""
     import numpy as np
 
     mean = pts.mean(0)
@@ -239,18 +254,61 @@ def _lean(pts: np.ndarray, camera_pos: Sequence[float], hz: float) -> tuple[floa
     w, v = np.linalg.eigh(cov)
     if w[2] < 1.3 * w[1]:
         return None  # not elongated enough to have a direction
-    axis = v[:, 2] if v[1, 2] >= 0 else -v[:, 2]
-    tilt = math.acos(min(1.0, float(axis[1])))
-    if math.hypot(axis[0], axis[2]) < 1e-6:
-        return None
-    yaw = math.atan2(float(axis[0]), float(axis[2]))
-    s = (pts - mean) @ axis
-    mid = mean + axis * (s.max() + s.min()) / 2
-    normal = v[:, 0]
-    if float(normal @ (mid - np.asarray(camera_pos))) < 0:
-        normal = -normal
-    c = mid + normal * hz
+    n = v[:, 0] if v[1, 0] <= 0 else -v[:, 0]
+    horiz = math.hypot(float(n[0]), float(n[2]))
+    if horiz < 1e-6:
+        return None  # lying flat
+    tilt, yaw = _refine_lean(pts - mean, math.atan2(-float(n[1]), horiz), math.atan2(float(n[0]), float(n[2])))
+    across, up, n = _lean_axes(tilt, yaw)
+    cam = np.asarray(camera_pos, dtype=float)
+    rel = pts - mean
+    hx, hy, hz = half
+    s_w, s_u = rel @ across, rel @ up
+    cw = (float(s_w.max()) + float(s_w.min())) / 2
+    ew = (float(s_w.max()) - float(s_w.min())) / 2
+    if ew < hx - 0.3:  # the hidden part of the width lies away from the camera
+        cw += math.copysign(hx - ew, float(across @ (mean + across * cw - cam)))
+    lo, hi = float(s_u.min()), float(s_u.max())
+    cu = (lo + hi) / 2
+    if (hi - lo) / 2 < hy - 0.3:
+        bottom_hidden = support_y is not None and float(pts[:, 1].min()) > support_y + 1.0
+        cu = hi - hy if bottom_hidden else lo + hy
+    face = mean + across * cw + up * cu
+    normal = n if float(n @ (face - cam)) >= 0 else -n  # pointing away from the camera, into the body
+    s_n = rel @ normal
+    near = s_n[s_n < np.percentile(s_n, 5) + 0.4]  # the seen face (side faces span the thickness behind it)
+    c = face + normal * (float(np.median(near)) + hz)
     return tilt, yaw, (float(c[0]), float(c[1]), float(c[2]))
+
+
+def _lean_axes(tilt: float, yaw: float) -> np.ndarray:
+    """Rows: local x (across), local y (up) and local z (face normal) of a body leaning by ``tilt``."""
+    import numpy as np
+
+    st, ct, sy, cy = math.sin(tilt), math.cos(tilt), math.sin(yaw), math.cos(yaw)
+    return np.array([[cy, 0.0, -sy], [sy * st, ct, cy * st], [sy * ct, -st, cy * ct]])
+
+
+def _refine_lean(rel: np.ndarray, tilt: float, yaw: float) -> tuple[float, float]:
+    """Coordinate descent on (tilt, yaw) for the least volume of the points' box (2-98 % extents)."""
+    import numpy as np
+
+    sample = rel[:: max(1, len(rel) // 400)]
+
+    def volume(t: float, y: float) -> float:
+        q = np.percentile(sample @ _lean_axes(t, y).T, [2, 98], axis=0)
+        return float(np.prod(q[1] - q[0]))
+
+    best = volume(tilt, yaw)
+    for step in (math.radians(4), math.radians(2), math.radians(1), math.radians(0.5)):
+        improved = True
+        while improved:
+            improved = False
+            for dt, dy in ((step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)):
+                v = volume(tilt + dt, yaw + dy)
+                if v < best - 1e-12:
+                    best, tilt, yaw, improved = v, tilt + dt, yaw + dy, True
+    return tilt, yaw
 
 
 def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) -> ObjectGeometry:

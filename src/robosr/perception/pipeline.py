@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -10,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from robosr.perception.fit import fit_instances, instance_points, support_height
 from robosr.perception.objects import ObjectGeometry
+from robosr.perception.occlusion import fitted_occluders
 from robosr.perception.rules import RULE_SETS, RuleSet
 from robosr.perception.segment import SEGMENTERS, Segmenter
 from robosr.perception.track import Tracker
@@ -19,47 +19,23 @@ if TYPE_CHECKING:
     import numpy as np
 
     from robosr.perception.camera import Camera
-    from robosr.perception.frame import Frame
+    from robosr.perception.frame import Frame, Label
 
-OCCLUSION_DEPTH_MARGIN = 0.5
-"""A pixel of another instance hides a body point when it is this much closer (scene units)."""
-
-
-def _samples(o: ObjectGeometry, n: int = 7) -> np.ndarray:
-    """Points filling the object's fitted body (amodal: hidden parts included)."""
+def _drawer_parents(points: Mapping[int, np.ndarray], labels: Mapping[int, Label],
+                    fitted: Mapping[int, ObjectGeometry]) -> dict[int, int]:
+    """Drawer instance -> the cabinet instance it was folded into (a part occludes as its parent)."""
     import numpy as np
 
-    g = (np.arange(n) + 0.5) / n * 2 - 1
-    local = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3) * np.asarray(o.half)
-    if o.category in ("mug", "can", "bowl", "plate") and not o.tilt:
-        local = local[local[:, 0] ** 2 + local[:, 2] ** 2 <= o.half[0] ** 2]
-    c, s = math.cos(o.yaw), math.sin(o.yaw)
-    ct, st = math.cos(o.tilt), math.sin(o.tilt)
-    r = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) @ np.array([[1, 0, 0], [0, ct, -st], [0, st, ct]])
-    return local @ r.T + np.asarray(o.centre)
+    from robosr.perception.fit import resolve_category
 
-
-def occluders(objs: Mapping[int, ObjectGeometry], masks: np.ndarray, depth: np.ndarray, camera: Camera,
-              min_fraction: float) -> dict[int, set[int]]:
-    """Instance -> instances in front of at least ``min_fraction`` of its fitted (amodal) body's projection."""
-    import numpy as np
-
-    out: dict[int, set[int]] = {}
-    h, w = masks.shape
-    for i, o in objs.items():
-        u, v, z = camera.project(_samples(o))
-        ok = (z > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-        if not ok.any():
-            continue
-        uu, vv = u[ok].astype(np.int64), v[ok].astype(np.int64)
-        ids, d = masks[vv, uu], depth[vv, uu]
-        front = (ids != i) & (ids > 0) & (d > 0) & (d < z[ok] - OCCLUSION_DEPTH_MARGIN)
-        if not front.any():
-            continue
-        js, counts = np.unique(ids[front], return_counts=True)
-        for j, c in zip(js, counts):
-            if c >= min_fraction * ok.sum() and int(j) in objs:
-                out.setdefault(i, set()).add(int(j))
+    cabinets = [i for i, o in fitted.items() if o.drawers]
+    if not cabinets:
+        return {}
+    out = {}
+    for i, pts in points.items():
+        if len(pts) and resolve_category(labels[i].category)[0] == "drawer":
+            m = pts.mean(0)
+            out[i] = min(cabinets, key=lambda j: float(np.linalg.norm(np.asarray(fitted[j].centre) - m)))
     return out
 
 
@@ -96,7 +72,9 @@ class Perceiver:
         by_id = {i: by_name[n] for i, n in zip(ids, self.tracker.last_names) if n is not None}
         ids = kept
         if self.rules.spatial:
-            occ = occluders(by_id, masks, frame.depth, camera, self.rules.tolerances.occlusion_min_fraction)
+            tol = self.rules.tolerances
+            occ = fitted_occluders(by_id, masks, frame.depth, camera, min_fraction=tol.occlusion_min_fraction,
+                                   min_pixels=tol.occlusion_min_pixels, parent=_drawer_parents(points, labels, fitted))
             by_id = {i: replace(o, occluded_by=tuple(sorted(by_id[j].name for j in occ.get(i, ()) if j in by_id)))
                      for i, o in by_id.items()}
         objs = tuple(by_id[i] for i in ids)
@@ -104,4 +82,4 @@ class Perceiver:
         return Perception(objs, graph, {i: o.name for i, o in by_id.items()}, (time.perf_counter() - t0) * 1e3)
 
 
-__all__ = ["OCCLUSION_DEPTH_MARGIN", "Perceiver", "Perception", "occluders"]
+__all__ = ["Perceiver", "Perception"]

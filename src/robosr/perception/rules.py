@@ -57,8 +57,9 @@ class Tolerances:
     tilt_min_deg: float = 12.0  # lean from vertical beyond which an object is tilted
     tilt_max_deg: float = 65.0  # beyond this it is lying, not leaning
     contact_gap: float = 1.2  # a tilted object's top within this of the object it leans on
-    occlusion_min_fraction: float = 0.03  # share of an object's fitted (amodal) projection another one hides;
-    # below the clutter ground truth's 4 % so borderline occlusions survive noisy fits
+    # partially_occluded (robosr.perception.occlusion; the clutter ground truth uses the same values):
+    occlusion_min_fraction: float = 0.04  # share of the object's amodal silhouette another object hides
+    occlusion_min_pixels: int = 20  # and at least this many pixels of it (at 640 x 480, scaled by area)
 
 
 def _in_drawer(o: ObjectGeometry, cabinets: Sequence[ObjectGeometry], tol: Tolerances) -> str | None:

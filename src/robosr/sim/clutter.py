@@ -8,8 +8,8 @@ Each scene (a function of its seed) has, in a 50 x 24 patch of the table in fron
   face touching it (``tilted_against``);
 * an occluder: a tall carton placed between the camera and a can.
 ``adjacent`` and ``tilted_against`` ground truth is the ``full`` rule set on the true poses;
-``partially_occluded`` ground truth comes from the renderer's amodal silhouettes
-(:func:`amodal_occlusion`).
+``partially_occluded`` ground truth comes from the renderer's exact amodal silhouettes, by the one
+definition perception also uses (:mod:`robosr.perception.occlusion`, :func:`amodal_occlusion`).
 """
 
 from __future__ import annotations
@@ -23,12 +23,11 @@ import numpy as np
 from robosr.perception.bodies import BODIES, TABLE_TOP
 from robosr.perception.camera import Camera
 from robosr.perception.objects import ObjectGeometry
+from robosr.perception.occlusion import min_pixels_for, occluders_from_silhouettes
+from robosr.perception.rules import Tolerances
 from robosr.sim.raycast import Render
 
 _COLOURS = ("red", "yellow", "blue", "green", "white")
-OCCLUSION_MIN_FRACTION = 0.04
-"""Ground truth: A occludes B when it covers at least this fraction of B's amodal silhouette (and B
-stays visible); perception's own threshold is ``Tolerances.occlusion_min_fraction``."""
 
 
 def clutter_camera(width: int = 640, height: int = 480) -> Camera:
@@ -86,25 +85,21 @@ def clutter_scene(seed: int) -> list[ObjectGeometry]:
 
 
 def amodal_occlusion(objs: list[ObjectGeometry], owners: dict[int, str], render: Render,
-                     min_pixels: int) -> list[ObjectGeometry]:
-    """``objs`` with ``occluded_by`` set from amodal silhouettes (see :data:`OCCLUSION_MIN_FRACTION`)."""
+                     tol: Tolerances | None = None) -> list[ObjectGeometry]:
+    """``objs`` with ``occluded_by`` set from the renderer's exact amodal silhouettes, by the one
+    definition of :mod:`robosr.perception.occlusion` with the thresholds in ``tol``."""
+    tol = tol or Tolerances()
+    h, w = render.ids.shape
+    need = min_pixels_for(tol.occlusion_min_pixels, w, h)
     ids = render.ids.ravel()
-    by_name: dict[str, tuple[str, ...]] = {}
-    for inst, sil in render.amodal.items():
-        mine = owners.get(inst)
-        if mine is None or "/" in mine:
-            continue
-        cover = ids[sil]
-        visible = int(np.count_nonzero(cover == inst))
-        if visible < min_pixels:
-            continue
-        hidden = cover[(cover != inst) & (cover != 0)]
-        occ = []
-        for j, n in zip(*np.unique(hidden, return_counts=True)):
-            if n >= max(min_pixels, OCCLUSION_MIN_FRACTION * len(sil)) and owners.get(int(j)) not in (None, mine):
-                occ.append(owners[int(j)].split("/")[0])
-        by_name[mine] = tuple(sorted(set(occ)))
+    sils = {i: sil for i, sil in render.amodal.items()
+            if i in owners and "/" not in owners[i] and np.count_nonzero(ids[sil] == i) >= need}
+    by_owner = {name: i for i, name in owners.items() if "/" not in name}
+    parent = {i: by_owner[name.split("/")[0]] for i, name in owners.items() if "/" in name}
+    found = occluders_from_silhouettes(sils, ids, min_fraction=tol.occlusion_min_fraction, min_pixels=need,
+                                       parent=parent)
+    by_name = {owners[i]: tuple(sorted({owners[j] for j in js if j in owners})) for i, js in found.items()}
     return [replace(o, occluded_by=by_name.get(o.name, ())) for o in objs]
 
 
-__all__ = ["OCCLUSION_MIN_FRACTION", "amodal_occlusion", "clutter_camera", "clutter_scene"]
+__all__ = ["amodal_occlusion", "clutter_camera", "clutter_scene"]

@@ -117,7 +117,7 @@ def evaluate_case(case: Case, *, source: str = "render", noise: str = "clean", s
     frame, rend = render_scene(scene, cam, amodal=case.clutter)
     min_px = max(3, round(MIN_VISIBLE_PIXELS * cam.width * cam.height / (640 * 480)))
     if case.clutter:
-        truth_objs = amodal_occlusion(truth_objs, scene.owners, rend, min_px)
+        truth_objs = amodal_occlusion(truth_objs, scene.owners, rend, rules.tolerances)
     truth = _truth(case, rules, truth_objs)
     counts = np.bincount(rend.ids.ravel())
     observable = [scene.owners[i] for i in scene.owners if i < len(counts) and counts[i] >= min_px]
