@@ -4,16 +4,20 @@
   out by ``robosr.sim.layout``), rendered once; ms per frame of back-projection + cleaning + fits +
   tracking + rules for the ``gsr`` rule set (stride 1 and 2) and the ``full`` set (best of ``--repeat``);
 * **accuracy**: ``robosr perceive eval`` figures on the 9 sample configs and on generated tasks
-  (initial + reachable states), clean and moderate, observable graph (full-graph recall beside it);
-* **clutter**: per-relation F1 of ``adjacent``, ``tilted_against``, ``partially_occluded``;
+  (initial + reachable states), clean, moderate and heavy (stride 2: clean and moderate), observable
+  graph (full-graph recall beside it);
+* **clutter**: per-relation F1 of ``adjacent``, ``tilted_against``, ``partially_occluded`` on the
+  development scenes (``--clutter-seed``, default 0) and on fresh ones (``--fresh-seed``, default 3:
+  scenes never looked at while the rules and fits were developed);
 * **closed loop** (``--loop``): the ``interpreter`` agent on the sample configs (feedback and reference
   modes; at most 14 commands; ``SymbolicEnvironment`` under the ``gsr`` profile), its Task Progress
   (official judge, final true state) with symbolic
-  observations vs through ``PerceivedEnvironment`` at ``moderate`` noise, starting from the given
-  initial graph and from perception alone.
+  observations vs through ``PerceivedEnvironment`` at ``moderate`` and ``heavy`` noise, starting from
+  the given initial graph and from perception alone.
 
 Prints a table, then one JSON line ``{"bench": "perception", ...}``.  Options: ``--repeat N``,
-``--generate N`` (tasks, default 9), ``--clutter N`` (default 10), ``--loop``, ``--quick``.
+``--generate N`` (tasks, default 9), ``--clutter N`` (default 10), ``--fresh N`` (default 20),
+``--loop``, ``--quick``.
 """
 
 from __future__ import annotations
@@ -130,6 +134,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--generate", type=int, default=9)
     ap.add_argument("--clutter", type=int, default=10)
+    ap.add_argument("--clutter-seed", type=int, default=0)
+    ap.add_argument("--fresh", type=int, default=20)
+    ap.add_argument("--fresh-seed", type=int, default=3)
     ap.add_argument("--loop", action="store_true")
     ap.add_argument("--quick", action="store_true", help="speed only")
     args = ap.parse_args()
@@ -148,22 +155,24 @@ def main() -> None:
         sets = {"sample": list(config_cases(raw)),
                 "generated": list(task_cases(generate_tasks(per_cell, 0)[: args.generate], walk=2))}
         for name, cases in sets.items():
-            for noise, stride in (("clean", 1), ("moderate", 1), ("clean", 2), ("moderate", 2)):
+            for noise, stride in (("clean", 1), ("moderate", 1), ("heavy", 1), ("clean", 2), ("moderate", 2)):
                 a = accuracy(cases, noise, stride)
                 report[f"{name}_{noise}" + ("" if stride == 1 else f"_stride{stride}")] = a
                 print(f"{name:9s} {noise:8s} stride {stride} frames {a['frames']:3d}  exact {a['exact_graph_rate']:.3f}  "
-                      f"F1 {a['edge_f1']:.3f}  states {a['state_accuracy']:.3f}  full recall "
-                      f"{a['full_graph_recall']:.3f}  {a['ms_per_frame']:.0f} ms")
-        for noise in ("clean", "moderate"):
-            a = accuracy(list(clutter_cases(args.clutter)), noise)
-            report[f"clutter_{noise}"] = a
-            rel = {r: round(a["per_relation"].get(r, {}).get("f1", 0.0), 3)
-                   for r in ("adjacent", "tilted_against", "partially_occluded")}
-            print(f"clutter   {noise:8s} frames {a['frames']:3d}  F1 {a['edge_f1']:.3f}  {rel}")
+                      f"P/R/F1 {a['edge_precision']:.3f}/{a['edge_recall']:.3f}/{a['edge_f1']:.3f}  states "
+                      f"{a['state_accuracy']:.3f}  full recall {a['full_graph_recall']:.3f}  {a['ms_per_frame']:.0f} ms")
+        for label, seed, n in (("dev", args.clutter_seed, args.clutter), ("fresh", args.fresh_seed, args.fresh)):
+            for noise in ("clean", "moderate", "heavy"):
+                a = accuracy(list(clutter_cases(n, seed)), noise)
+                report[f"clutter_{label}_{noise}"] = a
+                rel = {r: round(a["per_relation"].get(r, {}).get("f1", 0.0), 3)
+                       for r in ("adjacent", "tilted_against", "partially_occluded")}
+                print(f"clutter {label:5s} seed {seed} {noise:8s} frames {a['frames']:3d}  F1 {a['edge_f1']:.3f}  {rel}")
     if args.loop:
-        for initial in ("given", "perceived"):
-            report[f"closed_loop_moderate_{initial}"] = r = closed_loop("moderate", initial)
-            print(f"closed loop (interpreter, 9 sample configs, moderate noise, initial={initial}):", r)
+        for noise in ("moderate", "heavy"):
+            for initial in ("given", "perceived"):
+                report[f"closed_loop_{noise}_{initial}"] = r = closed_loop(noise, initial)
+                print(f"closed loop (interpreter, 9 sample configs, {noise} noise, initial={initial}):", r)
     print(json.dumps(report))
 
 

@@ -2,7 +2,8 @@
 
 Vectorised numpy over the whole image, then per instance on its points:
 
-* **cleaning**: the mask is eroded by one pixel (mask-edge bleed: boundary pixels mix the depth of
+* **cleaning**: noisy depth is smoothed inside instances (:mod:`robosr.perception.denoise`; clean
+  frames are untouched), the mask is eroded by one pixel (mask-edge bleed: boundary pixels mix the depth of
   the object and what is behind it; an instance too small to survive keeps its raw pixels), pixels
   without depth are dropped, and depth outliers outside ``[q1 - 3 IQR - 0.5, q3 + 3 IQR + 0.5]``
   of the instance's camera z are removed;
@@ -70,8 +71,10 @@ def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, 
     """Cleaned world points (N, 3) of every labelled instance (see the module docstring)."""
     import numpy as np
 
+    from robosr.perception.denoise import denoised_depth
+
     ids = frame.masks[::stride, ::stride]
-    depth = frame.depth[::stride, ::stride]
+    depth = denoised_depth(frame.depth, frame.masks)[::stride, ::stride]
     eroded = erode_ids(frame.masks)[::stride, ::stride]
     out: dict[int, np.ndarray] = {}
     raw_counts = np.bincount(ids.ravel(), minlength=1) if ids.size else np.zeros(1, dtype=np.int64)
