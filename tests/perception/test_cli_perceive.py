@@ -51,3 +51,6 @@ def test_perceive_eval_from_poses_writes_the_summary(tmp_path: Path, capsys: pyt
     assert doc["frames"] == 9 and doc["exact_graph_rate"] == 1.0 and doc["from"] == "poses"
     assert len((tmp_path / "frames.jsonl").read_text().splitlines()) == 9
     assert main(["perceive", "eval", "--out", str(tmp_path)]) == 2  # no source given
+    assert main(["perceive", "eval", "--generate", "1", "--from", "poses", "--noise", "heavy",
+                 "--out", str(tmp_path)]) == 2  # noise needs rendered frames
+    assert "needs rendered frames" in capsys.readouterr().err

@@ -130,6 +130,9 @@ def perceive_eval(
     if source not in ("render", "poses"):
         raise ConfigError(f"--from must be render or poses, got {source!r}")
     noise_level(noise)
+    if source == "poses" and noise != "clean":
+        raise ConfigError(f"--noise {noise} needs rendered frames (--from render); --from poses applies the rules "
+                          "to the true poses, where there is no sensor noise")
     cases: list[Case]
     if configs is not None:
         from robosr.tasks.gsr.configs import load_configs
