@@ -156,7 +156,7 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     hx, hy, hz = body.half
     generic = asset is None and category not in BODIES  # no body size known: measure it
     if body.shape is Shape.BOX and body.rests_on_any_face and hy > 1.25 * max(hx, hz) and len(pts) >= 10:
-        lean = _lean(pts, camera_pos, (hx, hy, hz), support_y)
+        lean = _lean(pts, camera_pos, (hx, hy, hz), support_y, tilt_min / 2)
         span = float(np.percentile(pts[:, 1], 99) - np.percentile(pts[:, 1], 1))
         if lean is not None and tilt_min <= lean[0] <= tilt_max and \
                 span >= 0.7 * 2 * (hy * math.cos(lean[0]) + hz * math.sin(lean[0])):  # upright, leaning on something
@@ -241,7 +241,7 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
 
 
 def _lean(pts: np.ndarray, camera_pos: Sequence[float], half: tuple[float, float, float],
-          support_y: float | None = None) -> tuple[float, float, tuple[float, float, float]] | None:
+          support_y: float | None = None, upright_below: float = 0.0) -> tuple[float, float, tuple[float, float, float]] | None:
     """``(tilt, yaw, centre)`` of a leaning flat body (a book) from its points.
 
     A body tilted by ``tilt`` towards its local +z has the face normal ``(sin yaw cos tilt, -sin tilt,
@@ -261,7 +261,10 @@ def _lean(pts: np.ndarray, camera_pos: Sequence[float], half: tuple[float, float
     horiz = math.hypot(float(n[0]), float(n[2]))
     if horiz < 1e-6:
         return None  # lying flat
-    tilt, yaw = _refine_lean(pts - mean, math.atan2(-float(n[1]), horiz), math.atan2(float(n[0]), float(n[2])))
+    tilt = math.atan2(-float(n[1]), horiz)
+    if tilt < upright_below:
+        return None  # upright: not leaning (spares the refinement)
+    tilt, yaw = _refine_lean(pts - mean, tilt, math.atan2(float(n[0]), float(n[2])))
     across, up, n = _lean_axes(tilt, yaw)
     cam = np.asarray(camera_pos, dtype=float)
     rel = pts - mean
@@ -298,19 +301,20 @@ def _refine_lean(rel: np.ndarray, tilt: float, yaw: float) -> tuple[float, float
 
     sample = rel[:: max(1, len(rel) // 400)]
 
-    def volume(t: float, y: float) -> float:
-        q = np.percentile(sample @ _lean_axes(t, y).T, [2, 98], axis=0)
-        return float(np.prod(q[1] - q[0]))
+    def volumes(cands: list[tuple[float, float]]) -> np.ndarray:
+        axes = np.stack([_lean_axes(t, y) for t, y in cands])  # (C, 3, 3)
+        q = np.percentile(np.einsum("nk,cjk->cnj", sample, axes), [2, 98], axis=1)  # (2, C, 3)
+        return np.prod(q[1] - q[0], axis=1)
 
-    best = volume(tilt, yaw)
+    best = float(volumes([(tilt, yaw)])[0])
     for step in (math.radians(4), math.radians(2), math.radians(1), math.radians(0.5)):
-        improved = True
-        while improved:
-            improved = False
-            for dt, dy in ((step, 0.0), (-step, 0.0), (0.0, step), (0.0, -step)):
-                v = volume(tilt + dt, yaw + dy)
-                if v < best - 1e-12:
-                    best, tilt, yaw, improved = v, tilt + dt, yaw + dy, True
+        while True:
+            cands = [(tilt + step, yaw), (tilt - step, yaw), (tilt, yaw + step), (tilt, yaw - step)]
+            v = volumes(cands)
+            k = int(np.argmin(v))
+            if not v[k] < best - 1e-12:
+                break
+            best, (tilt, yaw) = float(v[k]), cands[k]
     return tilt, yaw
 
 
