@@ -6,8 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from robosr.perception.fit import fit_object, instance_points, support_height
+from robosr.perception.fit import fit_object, instance_points, quantiles, support_height
 from robosr.perception.occlusion import fitted_occluders, fitted_silhouette, min_pixels_for, occluders_from_silhouettes
 from robosr.perception.rules import Tolerances
 from robosr.sim.clutter import amodal_occlusion, clutter_camera, clutter_scene
@@ -82,3 +84,10 @@ def test_cylinder_fit_finds_the_top_of_the_can() -> None:
         f = fit_object(pts[i], frame.labels[i], CAM.position)
         assert abs(f.centre[1] - o.centre[1]) < 0.1, o.name
         assert math.hypot(f.centre[0] - o.centre[0], f.centre[2] - o.centre[2]) < 0.45, o.name
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3), min_size=1, max_size=60), st.lists(st.floats(0, 100), min_size=1, max_size=4))
+def test_quantiles_match_numpy_percentile(values: list[float], qs: list[float]) -> None:
+    a = np.asarray(values)
+    assert np.allclose(quantiles(a, qs), np.percentile(a, qs))

@@ -48,7 +48,24 @@ if TYPE_CHECKING:
 MIN_POINTS = 6
 TOP_BAND = 2.0
 """The top height is the median of the points within this of the 97th height percentile (scene units)."""
-_ANGLES = None
+_ANGLES: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+
+def quantiles(a: np.ndarray, qs: Sequence[float]) -> list[float]:
+    """``np.percentile(a, qs)`` (linear interpolation) of a 1-D array, by one partition: the same
+    values without percentile's per-call overhead, which dominated the per-instance fit."""
+    import numpy as np
+
+    n = len(a)
+    pos = [q / 100 * (n - 1) for q in qs]
+    ks = sorted({min(n - 1, int(p) + d) for p in pos for d in (0, 1)})
+    part = np.partition(a, ks)
+    out = []
+    for p in pos:
+        lo = int(p)
+        hi = min(n - 1, lo + 1)
+        out.append(float(part[lo] + (part[hi] - part[lo]) * (p - lo)))
+    return out
 
 
 def erode_ids(ids: np.ndarray) -> np.ndarray:
@@ -97,7 +114,7 @@ def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, 
     bounds = list(starts[1:]) + [len(sel)]
     for i, a, b in zip(uniq, starts, bounds):
         zz = z[a:b]
-        q1, q3 = np.percentile(zz, [25, 75])
+        q1, q3 = quantiles(zz, (25, 75))
         iqr = q3 - q1
         ok = (zz >= q1 - 3 * iqr - 0.5) & (zz <= q3 + 3 * iqr + 0.5)
         out[int(i)] = pts[a:b][ok]
@@ -115,10 +132,9 @@ def _min_area_rect(xz: np.ndarray) -> tuple[float, float, float, float, float]:
         with contextlib.suppress(QhullError):  # degenerate (collinear) points: use them all
             xz = xz[ConvexHull(xz).vertices]  # the rectangle only depends on the hull
     if _ANGLES is None:
-        _ANGLES = np.radians(np.arange(0.0, 90.0, 2.0))
-    ang = _ANGLES
-    d1 = np.stack([np.cos(ang), np.sin(ang)])  # (2, A)
-    d2 = np.stack([-np.sin(ang), np.cos(ang)])
+        a = np.radians(np.arange(0.0, 90.0, 2.0))
+        _ANGLES = (a, np.stack([np.cos(a), np.sin(a)]), np.stack([-np.sin(a), np.cos(a)]))  # angles, (2, A) x2
+    ang, d1, d2 = _ANGLES
     p1, p2 = xz @ d1, xz @ d2
     w1 = p1.max(0) - p1.min(0)
     w2 = p2.max(0) - p2.min(0)
@@ -150,14 +166,15 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     category, asset = resolve_category(label.category)
     body = body_of(category, asset)
     y = pts[:, 1]
-    p97, y_low = (float(v) for v in np.percentile(y, [97, 1]))
+    p97, y_low = quantiles(y, (97, 1))
     y_top = float(np.median(y[y > p97 - TOP_BAND]))  # robust to depth noise: the top face's median height
     extent = y_top - y_low
     hx, hy, hz = body.half
     generic = asset is None and category not in BODIES  # no body size known: measure it
     if body.shape is Shape.BOX and body.rests_on_any_face and hy > 1.25 * max(hx, hz) and len(pts) >= 10:
         lean = _lean(pts, camera_pos, (hx, hy, hz), support_y, tilt_min / 2)
-        span = float(np.percentile(pts[:, 1], 99) - np.percentile(pts[:, 1], 1))
+        p99, p1 = quantiles(pts[:, 1], (99, 1))
+        span = p99 - p1
         if lean is not None and tilt_min <= lean[0] <= tilt_max and \
                 span >= 0.7 * 2 * (hy * math.cos(lean[0]) + hz * math.sin(lean[0])):  # upright, leaning on something
             tilt, yaw, centre = lean
@@ -282,7 +299,7 @@ def _lean(pts: np.ndarray, camera_pos: Sequence[float], half: tuple[float, float
     face = mean + across * cw + up * cu
     normal = n if float(n @ (face - cam)) >= 0 else -n  # pointing away from the camera, into the body
     s_n = rel @ normal
-    near = s_n[s_n < np.percentile(s_n, 5) + 0.4]  # the seen face (side faces span the thickness behind it)
+    near = s_n[s_n < quantiles(s_n, (5,))[0] + 0.4]  # the seen face (side faces span the thickness behind it)
     c = face + normal * (float(np.median(near)) + hz)
     return tilt, yaw, (float(c[0]), float(c[1]), float(c[2]))
 
@@ -339,7 +356,7 @@ def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) ->
     for lp in locals_:
         part = min(DRAWER_LOCAL_Y, key=lambda k: abs(DRAWER_LOCAL_Y[k] - float(np.median(lp[:, 1]))))
         seen.add(part)
-        if float(np.percentile(lp[:, 2], 95)) > CABINET_HALF[2] + DRAWER_TRAVEL / 2:
+        if quantiles(lp[:, 2], (95,))[0] > CABINET_HALF[2] + DRAWER_TRAVEL / 2:
             opened.add(part)
     return replace(cabinet, yaw=yaw, drawers=cabinet_drawers(cabinet.centre, yaw, opened, seen))
 
@@ -379,5 +396,6 @@ def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label],
     return out
 
 
-__all__ = ["MIN_POINTS", "TOP_BAND", "attach_drawers", "support_height", "erode_ids", "fit_instances", "fit_object", "instance_points",
+__all__ = ["MIN_POINTS", "TOP_BAND", "attach_drawers", "erode_ids", "fit_instances", "fit_object", "instance_points", "quantiles",
+           "support_height",
            "resolve_category"]
