@@ -68,13 +68,15 @@ def speed(repeat: int) -> dict[str, float]:
     render_ms = (time.perf_counter() - t0) * 1e3
     out = {"render_ms": render_ms, "objects": len(objs), "instances": len(frame.labels)}
     for key, rules, stride in (("gsr_stride1_ms", "gsr", 1), ("gsr_stride2_ms", "gsr", 2), ("full_ms", "full", 1)):
-        best = float("inf")
+        best = best_cpu = float("inf")
         for _ in range(repeat):
             p = Perceiver(rules=RULE_SETS.get(rules)().build(), stride=stride)
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             p.perceive(frame, cam)
             best = min(best, (time.perf_counter() - t) * 1e3)
+            best_cpu = min(best_cpu, (time.process_time() - c) * 1e3)
         out[key] = best
+        out[key.replace("_ms", "_cpu_ms")] = best_cpu  # process CPU time: what a loaded machine cannot inflate much
     return out
 
 
@@ -143,7 +145,9 @@ def main() -> None:
     report: dict[str, Any] = {"bench": "perception", "speed": speed(args.repeat)}
     sp = report["speed"]
     print(f"640x480, {sp['objects']} objects: gsr {sp['gsr_stride1_ms']:.1f} ms (stride 2: {sp['gsr_stride2_ms']:.1f} ms),"
-          f" full {sp['full_ms']:.1f} ms per frame (render {sp['render_ms']:.0f} ms)")
+          f" full {sp['full_ms']:.1f} ms per frame (render {sp['render_ms']:.0f} ms); CPU time: gsr "
+          f"{sp['gsr_stride1_cpu_ms']:.1f} ms (stride 2: {sp['gsr_stride2_cpu_ms']:.1f}), full {sp['full_cpu_ms']:.1f} ms;"
+          f" load average {os.getloadavg()[0]:.1f}")
     if not args.quick:
         import yaml
 
