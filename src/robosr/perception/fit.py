@@ -2,7 +2,8 @@
 
 Vectorised numpy over the whole image, then per instance on its points:
 
-* **cleaning**: the mask is eroded by one pixel (mask-edge bleed: boundary pixels mix the depth of
+* **cleaning**: noisy depth is smoothed inside instances (:mod:`robosr.perception.denoise`; clean
+  frames are untouched), the mask is eroded by one pixel (mask-edge bleed: boundary pixels mix the depth of
   the object and what is behind it; an instance too small to survive keeps its raw pixels), pixels
   without depth are dropped, and depth outliers outside ``[q1 - 3 IQR - 0.5, q3 + 3 IQR + 0.5]``
   of the instance's camera z are removed;
@@ -47,7 +48,24 @@ if TYPE_CHECKING:
 MIN_POINTS = 6
 TOP_BAND = 2.0
 """The top height is the median of the points within this of the 97th height percentile (scene units)."""
-_ANGLES = None
+_ANGLES: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+
+def quantiles(a: np.ndarray, qs: Sequence[float]) -> list[float]:
+    """``np.percentile(a, qs)`` (linear interpolation) of a 1-D array, by one partition: the same
+    values without percentile's per-call overhead, which dominated the per-instance fit."""
+    import numpy as np
+
+    n = len(a)
+    pos = [q / 100 * (n - 1) for q in qs]
+    ks = sorted({min(n - 1, int(p) + d) for p in pos for d in (0, 1)})
+    part = np.partition(a, ks)
+    out = []
+    for p in pos:
+        lo = int(p)
+        hi = min(n - 1, lo + 1)
+        out.append(float(part[lo] + (part[hi] - part[lo]) * (p - lo)))
+    return out
 
 
 def erode_ids(ids: np.ndarray) -> np.ndarray:
@@ -70,8 +88,10 @@ def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, 
     """Cleaned world points (N, 3) of every labelled instance (see the module docstring)."""
     import numpy as np
 
+    from robosr.perception.denoise import denoised_depth
+
     ids = frame.masks[::stride, ::stride]
-    depth = frame.depth[::stride, ::stride]
+    depth = denoised_depth(frame.depth, frame.masks)[::stride, ::stride]
     eroded = erode_ids(frame.masks)[::stride, ::stride]
     out: dict[int, np.ndarray] = {}
     raw_counts = np.bincount(ids.ravel(), minlength=1) if ids.size else np.zeros(1, dtype=np.int64)
@@ -94,7 +114,7 @@ def instance_points(frame: Frame, camera: Camera, stride: int = 1) -> dict[int, 
     bounds = list(starts[1:]) + [len(sel)]
     for i, a, b in zip(uniq, starts, bounds):
         zz = z[a:b]
-        q1, q3 = np.percentile(zz, [25, 75])
+        q1, q3 = quantiles(zz, (25, 75))
         iqr = q3 - q1
         ok = (zz >= q1 - 3 * iqr - 0.5) & (zz <= q3 + 3 * iqr + 0.5)
         out[int(i)] = pts[a:b][ok]
@@ -112,10 +132,9 @@ def _min_area_rect(xz: np.ndarray) -> tuple[float, float, float, float, float]:
         with contextlib.suppress(QhullError):  # degenerate (collinear) points: use them all
             xz = xz[ConvexHull(xz).vertices]  # the rectangle only depends on the hull
     if _ANGLES is None:
-        _ANGLES = np.radians(np.arange(0.0, 90.0, 2.0))
-    ang = _ANGLES
-    d1 = np.stack([np.cos(ang), np.sin(ang)])  # (2, A)
-    d2 = np.stack([-np.sin(ang), np.cos(ang)])
+        a = np.radians(np.arange(0.0, 90.0, 2.0))
+        _ANGLES = (a, np.stack([np.cos(a), np.sin(a)]), np.stack([-np.sin(a), np.cos(a)]))  # angles, (2, A) x2
+    ang, d1, d2 = _ANGLES
     p1, p2 = xz @ d1, xz @ d2
     w1 = p1.max(0) - p1.min(0)
     w2 = p2.max(0) - p2.min(0)
@@ -147,14 +166,15 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     category, asset = resolve_category(label.category)
     body = body_of(category, asset)
     y = pts[:, 1]
-    p97, y_low = (float(v) for v in np.percentile(y, [97, 1]))
+    p97, y_low = quantiles(y, (97, 1))
     y_top = float(np.median(y[y > p97 - TOP_BAND]))  # robust to depth noise: the top face's median height
     extent = y_top - y_low
     hx, hy, hz = body.half
     generic = asset is None and category not in BODIES  # no body size known: measure it
     if body.shape is Shape.BOX and body.rests_on_any_face and hy > 1.25 * max(hx, hz) and len(pts) >= 10:
-        lean = _lean(pts, camera_pos, hz)
-        span = float(np.percentile(pts[:, 1], 99) - np.percentile(pts[:, 1], 1))
+        lean = _lean(pts, camera_pos, (hx, hy, hz), support_y, tilt_min / 2)
+        p99, p1 = quantiles(pts[:, 1], (99, 1))
+        span = p99 - p1
         if lean is not None and tilt_min <= lean[0] <= tilt_max and \
                 span >= 0.7 * 2 * (hy * math.cos(lean[0]) + hz * math.sin(lean[0])):  # upright, leaning on something
             tilt, yaw, centre = lean
@@ -196,11 +216,18 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
     if cylinder:
         lo, hi = xz.min(0), xz.max(0)
         c = (lo + hi) / 2
-        for a in (0, 1):  # amodal completion: a partly hidden disk extends away from the camera
+        for a in (0, 1):  # amodal completion: a partly hidden (or edge-eroded) disk extends away from the camera
             e = (hi[a] - lo[a]) / 2
             if e < hx - 0.3:
                 c[a] += math.copysign(hx - e, c[a] - cam[a])
         cx, cz = float(c[0]), float(c[1])
+        r = np.hypot(pts[:, 0] - cx, pts[:, 2] - cz)
+        disk = y[(r < 0.6 * hx) & (y > p97 - TOP_BAND)]
+        if len(disk) >= 10:  # the top band's median mixes in the upper side: the disk's interior alone
+            top = float(np.median(disk))
+            if top > y_top:  # (a hollow body's interior is lower: keep the band's estimate)
+                cy += top - y_top
+                y_top = top
     else:
         cx, cz, theta, e1, e2 = _min_area_rect(xz)
         u1, u2 = np.array([math.cos(theta), math.sin(theta)]), np.array([-math.sin(theta), math.cos(theta)])
@@ -230,8 +257,16 @@ def fit_object(pts: np.ndarray, label: Label, camera_pos: Sequence[float], tilt_
                           keypoints=keypoints, score=label.score, pixels=len(pts))
 
 
-def _lean(pts: np.ndarray, camera_pos: Sequence[float], hz: float) -> tuple[float, float, tuple[float, float, float]] | None:
-    """``(tilt, yaw, centre)`` of a leaning elongated body from the principal axes of its points."""
+def _lean(pts: np.ndarray, camera_pos: Sequence[float], half: tuple[float, float, float],
+          support_y: float | None = None, upright_below: float = 0.0) -> tuple[float, float, tuple[float, float, float]] | None:
+    """``(tilt, yaw, centre)`` of a leaning flat body (a book) from its points.
+
+    A body tilted by ``tilt`` towards its local +z has the face normal ``(sin yaw cos tilt, -sin tilt,
+    cos yaw cos tilt)``; the least principal axis of the points starts it, and the orientation whose
+    box around the points is smallest refines it (the seen side faces of a thin body bias PCA).  The
+    centre is completed amodally with the body's size: along the width the hidden part lies away from the camera; along the height, at the
+    bottom when the lowest point is clear of the support, else at the top; and ``half[2]`` behind
+    the seen face."""
     import numpy as np
 
     mean = pts.mean(0)
@@ -239,18 +274,65 @@ def _lean(pts: np.ndarray, camera_pos: Sequence[float], hz: float) -> tuple[floa
     w, v = np.linalg.eigh(cov)
     if w[2] < 1.3 * w[1]:
         return None  # not elongated enough to have a direction
-    axis = v[:, 2] if v[1, 2] >= 0 else -v[:, 2]
-    tilt = math.acos(min(1.0, float(axis[1])))
-    if math.hypot(axis[0], axis[2]) < 1e-6:
-        return None
-    yaw = math.atan2(float(axis[0]), float(axis[2]))
-    s = (pts - mean) @ axis
-    mid = mean + axis * (s.max() + s.min()) / 2
-    normal = v[:, 0]
-    if float(normal @ (mid - np.asarray(camera_pos))) < 0:
-        normal = -normal
-    c = mid + normal * hz
+    n = v[:, 0] if v[1, 0] <= 0 else -v[:, 0]
+    horiz = math.hypot(float(n[0]), float(n[2]))
+    if horiz < 1e-6:
+        return None  # lying flat
+    tilt = math.atan2(-float(n[1]), horiz)
+    if tilt < upright_below:
+        return None  # upright: not leaning (spares the refinement)
+    tilt, yaw = _refine_lean(pts - mean, tilt, math.atan2(float(n[0]), float(n[2])))
+    across, up, n = _lean_axes(tilt, yaw)
+    cam = np.asarray(camera_pos, dtype=float)
+    rel = pts - mean
+    hx, hy, hz = half
+    s_w, s_u = rel @ across, rel @ up
+    cw = (float(s_w.max()) + float(s_w.min())) / 2
+    ew = (float(s_w.max()) - float(s_w.min())) / 2
+    if ew < hx - 0.3:  # the hidden part of the width lies away from the camera
+        cw += math.copysign(hx - ew, float(across @ (mean + across * cw - cam)))
+    lo, hi = float(s_u.min()), float(s_u.max())
+    cu = (lo + hi) / 2
+    if (hi - lo) / 2 < hy - 0.3:
+        bottom_hidden = support_y is not None and float(pts[:, 1].min()) > support_y + 1.0
+        cu = hi - hy if bottom_hidden else lo + hy
+    face = mean + across * cw + up * cu
+    normal = n if float(n @ (face - cam)) >= 0 else -n  # pointing away from the camera, into the body
+    s_n = rel @ normal
+    near = s_n[s_n < quantiles(s_n, (5,))[0] + 0.4]  # the seen face (side faces span the thickness behind it)
+    c = face + normal * (float(np.median(near)) + hz)
     return tilt, yaw, (float(c[0]), float(c[1]), float(c[2]))
+
+
+def _lean_axes(tilt: float, yaw: float) -> np.ndarray:
+    """Rows: local x (across), local y (up) and local z (face normal) of a body leaning by ``tilt``."""
+    import numpy as np
+
+    st, ct, sy, cy = math.sin(tilt), math.cos(tilt), math.sin(yaw), math.cos(yaw)
+    return np.array([[cy, 0.0, -sy], [sy * st, ct, cy * st], [sy * ct, -st, cy * ct]])
+
+
+def _refine_lean(rel: np.ndarray, tilt: float, yaw: float) -> tuple[float, float]:
+    """Coordinate descent on (tilt, yaw) for the least volume of the points' box (2-98 % extents)."""
+    import numpy as np
+
+    sample = rel[:: max(1, len(rel) // 400)]
+
+    def volumes(cands: list[tuple[float, float]]) -> np.ndarray:
+        axes = np.stack([_lean_axes(t, y) for t, y in cands])  # (C, 3, 3)
+        q = np.percentile(np.einsum("nk,cjk->cnj", sample, axes), [2, 98], axis=1)  # (2, C, 3)
+        return np.prod(q[1] - q[0], axis=1)
+
+    best = float(volumes([(tilt, yaw)])[0])
+    for step in (math.radians(4), math.radians(2), math.radians(1), math.radians(0.5)):
+        while True:
+            cands = [(tilt + step, yaw), (tilt - step, yaw), (tilt, yaw + step), (tilt, yaw - step)]
+            v = volumes(cands)
+            k = int(np.argmin(v))
+            if not v[k] < best - 1e-12:
+                break
+            best, (tilt, yaw) = float(v[k]), cands[k]
+    return tilt, yaw
 
 
 def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) -> ObjectGeometry:
@@ -274,7 +356,7 @@ def attach_drawers(cabinet: ObjectGeometry, drawer_pts: Sequence[np.ndarray]) ->
     for lp in locals_:
         part = min(DRAWER_LOCAL_Y, key=lambda k: abs(DRAWER_LOCAL_Y[k] - float(np.median(lp[:, 1]))))
         seen.add(part)
-        if float(np.percentile(lp[:, 2], 95)) > CABINET_HALF[2] + DRAWER_TRAVEL / 2:
+        if quantiles(lp[:, 2], (95,))[0] > CABINET_HALF[2] + DRAWER_TRAVEL / 2:
             opened.add(part)
     return replace(cabinet, yaw=yaw, drawers=cabinet_drawers(cabinet.centre, yaw, opened, seen))
 
@@ -314,5 +396,6 @@ def fit_instances(points: Mapping[int, np.ndarray], labels: Mapping[int, Label],
     return out
 
 
-__all__ = ["MIN_POINTS", "TOP_BAND", "attach_drawers", "support_height", "erode_ids", "fit_instances", "fit_object", "instance_points",
+__all__ = ["MIN_POINTS", "TOP_BAND", "attach_drawers", "erode_ids", "fit_instances", "fit_object", "instance_points", "quantiles",
+           "support_height",
            "resolve_category"]
