@@ -91,22 +91,35 @@ def test_user_domain_end_to_end(files: tuple[Path, Path], tmp_path: Path, capsys
     bench = tmp_path / "bench"
     assert main(["bench", "domain", "--domain", str(domain), "--tasks", str(tasks), "--agent", "planner",
                  "--out", str(bench)]) == 0
-    summary = json.loads((bench / "summary.json").read_text())
-    assert summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0 and summary["refused"] == 0
+    summary = json.loads((bench / "summary.json").read_text())  # the standard runner's summary
+    assert summary["format"] == "robosr.bench.summary" and summary["profile"] == "domain:sorting"
+    assert summary["overall"]["success_rate"] == 1.0 and summary["overall"]["mean_executed"] == 3
+    assert sum(summary["overall"]["refusals"].values()) == 0 and (bench / "table.md").is_file()
     episode = json.loads((bench / "episodes.jsonl").read_text().splitlines()[0])
-    assert episode["success"] and episode["executed"] == 3
+    assert episode["format"] == "robosr.episode" and episode["strict_success"]
+    assert [s["status"] for s in episode["steps"]] == ["executed"] * 3 + ["end"]
+    assert main(["bench", "domain", "--domain", str(domain), "--tasks", str(tasks), "--agent", "planner",
+                 "--out", str(bench)]) == 0  # resumed: nothing to run again
+    assert len((bench / "episodes.jsonl").read_text().splitlines()) == 1
     capsys.readouterr()
 
-    data = tmp_path / "data"
-    assert main(["data", "build", "--domain", str(domain), "--tasks", str(tasks), "--out", str(data)]) == 0
-    rows = [json.loads(line) for line in (data / "samples.jsonl").read_text().splitlines()]
-    manifest = json.loads((data / "manifest.json").read_text())
-    assert manifest["rows"] == len(rows) and manifest["counts"]["next_action"] == 4  # 3 actions + END
-    assert {r["type"] for r in rows} == {"next_action", "forward", "inverse", "goal_interp"}
-    assert [r["answer"] for r in rows if r["type"] == "goal_interp"] == ["in(apple, fruit_bin) & in(bolt, metal_bin)"]
-    first = next(r for r in rows if r["type"] == "next_action")
-    assert first["answer"] == "Action: switch on lamp" and "drop {x} in|into {y}" in first["messages"][0]["content"]
-    assert any(r["answer"].startswith("refused (dark)") for r in rows if r["type"] == "forward")
+    data = tmp_path / "data"  # the data engine's own build (shards, manifest, card) with the domain source
+    assert main(["data", "build", "--domain", str(domain), "--tasks", str(tasks), "--out", str(data),
+                 "--samples", "30"]) == 0
+    pq = pytest.importorskip("pyarrow.parquet")
+    rows = [r for f in sorted((data / "data").glob("*.parquet")) for r in pq.read_table(f).to_pylist()]
+    assert len(rows) == 30 and {r["task_type"] for r in rows} == {"next_action", "forward", "inverse", "goal_interp"}
+    assert {r["reference"] for r in rows if r["task_type"] == "goal_interp"} == {
+        "in(apple, fruit_bin) & in(bolt, metal_bin)"}
+    first = next(r for r in rows if r["task_type"] == "next_action")
+    assert "'drop X in|into Y'" in first["messages"][0]["content"]
+    assert "dark: too dark to find 'Y'; switch the lamp on" in first["messages"][0]["content"]
+    assert json.loads(first["goal"])["domain"] == str(domain.resolve())
+    assert any(r["reference"].startswith("refused (dark)") for r in rows if r["task_type"] == "forward") or \
+        any(r["reference"].startswith("+ lit(lamp)") for r in rows if r["task_type"] == "forward")
+    capsys.readouterr()
+    assert main(["data", "verify", str(data)]) == 0
+    assert "all samples verified" in capsys.readouterr().out
 
 
 @pytest.mark.planning

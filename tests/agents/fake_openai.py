@@ -152,3 +152,36 @@ def planner_backend(task: Task, *, first: str | None = None, stream: bool = True
         return sse(answer) if stream else Reply(body=completion(answer))
 
     return respond
+
+
+def domain_planner_backend(domain: Any, tasks: Any, *, wrong_first: dict[str, str] | None = None,
+                           stream: bool = True) -> Respond:
+    """A scripted model for declarative-domain episodes: finds the task by the prompt's ``Task:`` line,
+    replays its ``Done:`` commands under the domain's rules and answers the A* plan's next command (or
+    END); ``wrong_first`` maps an instruction to a command it tries first (to see a refusal round-trip)."""
+    from robosr.domains.search import plan
+
+    by_instruction = {t.instruction: t for t in tasks}
+    tried: set[str] = set()
+
+    def respond(body: dict[str, Any], n: int) -> Reply:
+        text = "\n".join(m["content"] for m in body["messages"] if m["role"] == "user")
+        instruction = next(ln[6:] for ln in text.splitlines() if ln.startswith("Task: "))
+        task = by_instruction[instruction]
+        world = task.world(domain)
+        state = world.initial
+        for line in text.splitlines():
+            if line.startswith("Done: "):
+                for cmd in line[6:].split("; "):
+                    state = world.apply(state, world.resolve(cmd, state)).state
+        wrong = (wrong_first or {}).get(instruction)
+        if wrong is not None and instruction not in tried:
+            tried.add(instruction)
+            answer = f"Action: {wrong}"
+        else:
+            result = plan(world, task.goal(world), state)
+            answer = "Action: END" if not result.actions else \
+                f"Reasoning: next step of the plan\nAction: {world.text(result.actions[0])}"
+        return sse(answer) if stream else Reply(body=completion(answer))
+
+    return respond

@@ -1,4 +1,4 @@
-"""The domain closed loop: environment outcomes, the planner and goal-planner agents, and the interpreter."""
+"""The domain closed loop through the standard runner: environment outcomes, the domain agents, the interpreter."""
 
 from __future__ import annotations
 
@@ -6,11 +6,15 @@ from functools import cache
 
 import pytest
 
+from robosr.agents.base import agent_config
 from robosr.bench.env import DomainReason, Environment, Outcome
+from robosr.bench.metrics import summarise
+from robosr.bench.records import EndReason, EpisodeRecord, StepStatus, episode_from_json, episode_to_json
+from robosr.bench.runner import run_episode
 from robosr.domains import Domain, DomainTask, load_domain, load_tasks, shipped_tasks
-from robosr.domains.env import DomainEnvironment, run_suite, summarize
+from robosr.domains.env import DomainEnvironment
 from robosr.domains.interpret import interpret
-from robosr.errors import InstructionError
+from robosr.errors import ConfigError, InstructionError
 
 
 @cache
@@ -38,18 +42,47 @@ def test_environment_outcomes() -> None:
     env.close()
 
 
-@pytest.mark.parametrize("agent", ["planner", "goal-planner"])
-def test_agents_complete_every_demo_optimally(agent: str) -> None:
-    episodes = run_suite(household(), list(tasks().values()), agent)
-    assert all(e.success for e in episodes), [(e.task, e.unmet, e.agent_error) for e in episodes]
-    summary = summarize(episodes)
-    assert summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0 and summary["refused"] == 0
+def _run(agent: str, **options: object) -> list[EpisodeRecord]:
+    cfg = agent_config(agent, options)
+    out = []
+    for t in tasks().values():
+        out.append(run_episode(t, cfg.build(), mode="feedback", max_steps=30, env=DomainEnvironment(household())))
+    return out
 
 
-def test_random_agent_is_a_floor() -> None:
-    episodes = run_suite(household(), list(tasks().values()), "random", seed=1, max_steps=10)
-    assert summarize(episodes)["success_rate"] < 1.0  # type: ignore[operator]
-    assert all(e.to_json()["format"] == "robosr.domain_episode" for e in episodes)
+@pytest.mark.parametrize("agent", ["domain-planner", "domain-goal-planner"])
+def test_agents_complete_every_demo_optimally_through_the_runner(agent: str) -> None:
+    records = _run(agent)
+    assert all(r.strict_success and r.official_success for r in records), \
+        [(r.task_id, r.end_reason, r.error) for r in records]
+    for r in records:
+        assert r.executed == tasks()[r.task_id].optimal and r.profile == "domain:household"
+        assert r.suite == "household" and r.end_reason is EndReason.AGENT_END
+        assert not any(s.status is StepStatus.REFUSED for s in r.steps)
+        assert episode_from_json(episode_to_json(r)) == r  # the standard, strict record format
+    if agent == "domain-goal-planner":
+        assert {r.goal_match for r in records} == {"exact"}
+    agg = summarise(records)["overall"]
+    assert agg["success_rate"] == 1.0 and agg["task_progress"] == 1.0
+
+
+def test_random_agent_is_a_floor_and_refusals_carry_the_domain_reason() -> None:
+    records = _run("domain-random", seed=1)
+    assert summarise(records)["overall"]["success_rate"] < 1.0
+    refused = [s for r in records for s in r.steps if s.status is StepStatus.REFUSED]
+    codes = household().reason_codes
+    assert refused and all(isinstance(s.reason, DomainReason) and s.reason.code in codes for s in refused)
+
+
+def test_flag_states_are_in_the_record() -> None:
+    r = next(r for r in _run("domain-planner") if r.task_id == "household/coffee")
+    assert "white_mug[filled]" in r.final_nodes
+
+
+def test_only_feedback_mode() -> None:
+    t = tasks()["household/lid_box"]
+    with pytest.raises(ConfigError, match="feedback mode only"):
+        run_episode(t, agent_config("domain-planner").build(), mode="perturb", env=DomainEnvironment(household()))
 
 
 @pytest.mark.parametrize("task_id", sorted(tasks()))

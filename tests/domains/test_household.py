@@ -111,16 +111,6 @@ def test_random_walks_round_trip_through_graphs() -> None:
             assert w.state_of(w.to_graph(s)) == s, (task.id, w.text(a))
 
 
-def test_parquet_samples(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    pq = pytest.importorskip("pyarrow.parquet")
-    from robosr.domains.data import build_domain_data
-
-    manifest = build_domain_data(household(), [tasks()["household/coffee"]], tmp_path, fmt="parquet")
-    table = pq.read_table(tmp_path / "samples.parquet")
-    assert table.num_rows == manifest["rows"] and set(table.column("type").to_pylist()) == {
-        "next_action", "forward", "inverse", "goal_interp"}
-
-
 @pytest.mark.parametrize("task_id", DEMOS)
 def test_goal_text_round_trips(task_id: str) -> None:
     from robosr.domains import ground_goal

@@ -11,7 +11,8 @@ HEAVY = ("torch", "transformers", "pyarrow", "datasets", "matplotlib", "unified_
 
 def test_domains_import_no_heavy_dependency() -> None:
     code = ("import sys, json\n"
-            "for m in ('robosr.domains', 'robosr.domains.pddl', 'robosr.domains.data', 'robosr.domains.env',"
+            "for m in ('robosr.domains', 'robosr.domains.pddl', 'robosr.domains.env', 'robosr.data.domain',"
+            " 'robosr.data.sources.domain', 'robosr.agents.domain', 'robosr.prompts.domain',"
             " 'robosr.cli.domains'):\n    __import__(m)\n"
             f"print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r})))\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)

@@ -94,7 +94,7 @@ def build_agent(name: str, **options: Any) -> Agent:
 
 
 _BUILTIN = ("robosr.agents.planner", "robosr.agents.random", "robosr.agents.llm", "robosr.agents.interpreter",
-            "robosr.agents.model", "robosr.agents.goal_planner", "robosr.agents.noop")
+            "robosr.agents.model", "robosr.agents.goal_planner", "robosr.agents.noop", "robosr.agents.domain")
 ENTRY_POINT_GROUP = "robosr.agents"
 
 

@@ -19,7 +19,10 @@ without the server extensions hosted APIs reject (top_k, chat_template_kwargs);
 ``top_k``/``max_tokens`` override the preset's value when set.
 
 Prompts come from :mod:`robosr.prompts`: ``reference`` (default) is GSR-bench's
-three-message protocol; ``robosr`` is the compact planning chat format.  In
+three-message protocol; ``robosr`` is the compact planning chat format.  Under a declarative
+domain's profile (``domain:<name>``, ``robosr bench domain``) the prompt is the domain's
+(:mod:`robosr.prompts.domain`: its action vocabulary, preconditions and flag states) whatever
+``prompt`` says, and the runner reads the reply with the domain's command parser.  In
 ``feedback``/``perturb`` mode the model is shown its refused reply (as its own
 assistant turn) and the reason.  ``few_shot`` names a JSON file of
 ``[{"user": ..., "assistant": ...}, ...]`` examples placed after the system
@@ -233,7 +236,13 @@ class LLMAgent:
 
     def messages(self, obs: Observation) -> list[Message]:
         shown_back = bool(obs.feedback) and self._last_reply is not None
-        if self.config.prompt == "robosr":
+        if obs.profile.startswith("domain:"):  # a declarative domain: its own vocabulary, one prompt form
+            from robosr.domains.load import load_domain
+            from robosr.prompts.domain import planning_messages
+
+            msgs = planning_messages(load_domain(obs.profile), obs.graph, obs.instruction, obs.history,
+                                     None if shown_back else obs.feedback)
+        elif self.config.prompt == "robosr":
             # with the refused reply at hand, the refusal follows it as its own turn (as below);
             # without it, the compact format's own "Last command refused:" line carries the reason
             msgs = robosr_planning_messages(obs.graph, obs.instruction, obs.history,
@@ -242,7 +251,7 @@ class LLMAgent:
             answered = obs.previous_ok or obs.previous_status in ("no_effect", "timeout", "repeated")
             prev = obs.previous_action if answered else None
             msgs = reference_messages(obs.graph, obs.instruction, prev, obs.previous_status)
-        if obs.feedback and (shown_back or self.config.prompt != "robosr"):
+        if obs.feedback and (shown_back or (self.config.prompt != "robosr" and not obs.profile.startswith("domain:"))):
             if shown_back:
                 msgs.append({"role": "assistant", "content": str(self._last_reply)})
             msgs.append({"role": "user", "content": reference_refusal(obs.feedback, obs.previous_action)})

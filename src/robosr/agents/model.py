@@ -282,6 +282,11 @@ class ModelAgent:
 
     def messages(self, obs: Observation, history: Sequence[str] | None = None) -> list[Message]:
         hist = obs.history if obs.history else (self._history if history is None else history)
+        if obs.profile.startswith("domain:"):  # a declarative domain: the prompt its data was built with
+            from robosr.domains.load import load_domain
+            from robosr.prompts.domain import planning_messages
+
+            return planning_messages(load_domain(obs.profile), obs.graph, obs.instruction, hist, obs.feedback)
         return robosr_planning_messages(obs.graph, obs.instruction, hist, obs.feedback)
 
     def _remember(self, obs: Observation) -> None:

@@ -73,7 +73,7 @@ def secret_values(options: Mapping[str, Any]) -> tuple[str, ...]:
 
 def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, max_steps: int,
                perturb_probability: float, instructions: Mapping[int, str] | None,
-               profile: Profile = Profile.GSR, observe: Corruptor | None = None) -> dict[str, Any]:
+               profile: Profile | str = Profile.GSR, observe: Corruptor | None = None) -> dict[str, Any]:
     digest = None
     if instructions:
         blob = json.dumps({str(k): v for k, v in sorted(instructions.items())}, ensure_ascii=False)
@@ -82,7 +82,7 @@ def run_config(agent: str, options: Mapping[str, Any], mode: Mode, seed: int, ma
     doc = {"format": RUN_FORMAT, "version": RUN_VERSION, "agent": agent, "options": dict(options),
            "privileged": bool(cls.privileged), "mode": mode.value, "seed": seed,
            "max_steps": max_steps, "perturb_probability": perturb_probability, "instructions": digest,
-           "profile": profile.value}
+           "profile": str(profile)}
     if cls.name != agent:  # a plug-in found by module path or entry point: reports show its own name
         doc["name"] = cls.name
     from robosr.bench.corrupt import Corruptor
@@ -183,14 +183,26 @@ def execute(
     profile: Profile | str | None = None,
     patience: int = INFRA_PATIENCE,
     observe: Corruptor | None = None,
+    env: Callable[[], Any] | None = None,
 ) -> dict[str, Any]:
+    """``env``: makes the environment each episode runs in (a declarative domain's
+    :class:`~robosr.domains.env.DomainEnvironment`; its ``profile`` is the run's), in this process."""
     from robosr.bench.report import build_summary, write_reports
 
     try:
         mode = Mode(mode)
     except ValueError:
         raise ConfigError(f"unknown mode {mode!r}; expected one of {[m.value for m in Mode]}") from None
-    prof = resolve_profile(mode, profile)
+    if env is None:
+        prof: Any = resolve_profile(mode, profile)
+    else:
+        probe = env()
+        check = getattr(probe, "check_mode", None)
+        if check is not None:
+            check(mode)
+        prof = probe.profile
+        if workers != 1:
+            raise ConfigError(f"runs in another environment ({prof}) use workers=1, got {workers}")
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
@@ -256,7 +268,8 @@ def execute(
 
                 def run(a: Agent, task: Task = task, shown: str | None = shown) -> EpisodeRecord:
                     return run_episode(task, a, mode=mode, seed=seed, max_steps=budget, instruction=shown,
-                                       perturb_probability=perturb_probability, profile=prof, observe=observe)
+                                       perturb_probability=perturb_probability, profile=None if env else prof,
+                                       observe=observe, env=env() if env is not None else None)
 
                 rec = resume_episode(run, agent, prior)
                 if not finish(rec, episode_to_json(rec)):

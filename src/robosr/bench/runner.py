@@ -32,6 +32,13 @@ is refused only when the state also equals the state in which it was issued
 two steps back and no perturbation happened since (the agent's own B undid
 A); re-doing an action after the environment undid it is legitimate.
 
+Other environments: ``env=`` runs the episode through any environment that offers the
+symbolic environment's surface (``view``/``step_action``/``state``/``world``); a declarative
+domain's :class:`~robosr.domains.env.DomainEnvironment` reads replies with the domain's own
+command parser (``extract``/``read_command``), checks the mode (``check_mode``: feedback only)
+and scores the episode under the domain's goal (``finish_episode``), so its records, metrics,
+resumable outputs and tables are those of every other run.
+
 Failures of the machinery (:class:`~robosr.errors.InfrastructureError` from the
 agent's endpoint or the environment) end the episode as ``infrastructure``:
 unfinished, never scored as the agent's, re-run on resume.
@@ -71,7 +78,7 @@ from robosr.tasks.scoring import score_state
 from robosr.world import gsr
 from robosr.world.commands import extract_command, parse_command
 from robosr.world.goals import AnyOf, Assignment, Goal, Located
-from robosr.world.model import Action, Outcome, State
+from robosr.world.model import Outcome, State
 from robosr.world.profiles import Profile, profile_of
 
 if TYPE_CHECKING:
@@ -146,25 +153,31 @@ def run_episode(
     perturb_probability: float = DEFAULT_PROBABILITY,
     profile: Profile | str | None = None,
     observe: Any = None,
+    env: Any = None,
 ) -> EpisodeRecord:
     """Run one episode; ``max_steps`` defaults to :data:`DEFAULT_MAX_STEPS` of the mode, ``profile`` to
     ``gsr`` in reference mode (the only profile it allows) and ``robosr`` otherwise.  ``observe`` is
     what the agent sees instead of the true graph: a :class:`~robosr.bench.corrupt.Corruptor`
     (``--observe corrupted``) or a :class:`robosr.sim.observer.Perception` (``--observe perception``:
     render -> perceive -> belief; the agent's names are grounded back to true objects by place).
-    The world and the scores stay on the true state."""
+    The world and the scores stay on the true state.  ``env``: another environment to drive (see the
+    module docstring; ``profile`` is then the environment's own)."""
     try:
         mode = Mode(mode)
     except ValueError:
         raise ConfigError(f"unknown mode {mode!r}; expected one of {[m.value for m in Mode]}") from None
-    prof = resolve_profile(mode, profile)
+    if env is None:
+        env = SymbolicEnvironment(resolve_profile(mode, profile))
+    else:
+        check = getattr(env, "check_mode", None)
+        if check is not None:
+            check(mode)
     budget = DEFAULT_MAX_STEPS[mode] if max_steps is None else max_steps
     if budget < 1:
         raise ConfigError(f"max_steps must be >= 1, got {budget}")
     if not 0.0 <= perturb_probability <= 1.0:
         raise ConfigError(f"perturb probability must be in [0, 1], got {perturb_probability}")
     t_start = time.perf_counter()
-    env = SymbolicEnvironment(prof)
     env.reset(task)
     shown = task.instruction if instruction is None else instruction
     loop = reference_loop if mode is Mode.REFERENCE else robosr_loop
@@ -190,7 +203,7 @@ def reset_agent(run: EpisodeRun, first: SceneGraph) -> None:
         t = time.perf_counter()
         priv = task if agent.privileged else None
         if accepts_profile(agent):
-            agent.reset(run.shown, first, priv, profile=run.env.profile.value)  # type: ignore[call-arg]
+            agent.reset(run.shown, first, priv, profile=str(run.env.profile))  # type: ignore[call-arg]
         else:
             agent.reset(run.shown, first, priv)
         run.agent_seconds += time.perf_counter() - t
@@ -241,7 +254,7 @@ class EpisodeRun:
         self.task, self.agent, self.env, self.mode, self.shown = task, agent, env, mode, shown
         self.budget, self.seed, self.p, self.observe = budget, seed, p, observe
         start = getattr(observe, "start", None)  # a stateful observation model opens a session per episode
-        self.session: Any = start(task, env.profile.value, seed) if start is not None else None
+        self.session: Any = start(task, str(env.profile), seed) if start is not None else None
         self.corruptions: dict[int, Corruption] = {}  # turn index -> what its observation damaged
         self.steps: list[StepRecord] = []
         assert env.state is not None
@@ -334,7 +347,7 @@ def reference_loop(run: EpisodeRun) -> None:
         graph, nodes, edges = run.view(turn)
         obs = Observation(run.task.id, run.shown, graph, len(executed), run.mode.value, prev,
                           None if prev_status is None else prev_status == StepStatus.EXECUTED, None, (),
-                          prev_status, env.profile.value)
+                          prev_status, str(env.profile))
         reply = run.ask(obs, turn, nodes, edges, None)
         if reply is None:
             return
@@ -373,8 +386,11 @@ def reference_loop(run: EpisodeRun) -> None:
 def robosr_loop(run: EpisodeRun) -> None:
     """Feedback and perturb modes (see the module docstring)."""
     env, world, mode = run.env, run.env.world, run.mode
+    # an environment with its own command language (a declarative domain) reads replies itself
+    extract = getattr(env, "extract", None) or extract_command
+    read = getattr(env, "read_command", None) or (lambda text: world.resolve(parse_command(text)))
     executed: list[str] = []
-    canon: list[Action] = []  # resolved actions (= canonical commands), for the repetition rule
+    canon: list[Any] = []  # resolved actions (= canonical commands), for the repetition rule
     before: list[State] = []  # state in which each executed command was issued
     issued_at: list[int] = []  # perturbations so far when each executed command was issued
     perturbations = 0
@@ -399,7 +415,7 @@ def robosr_loop(run: EpisodeRun) -> None:
                 perturbations += 1
         graph, nodes, edges = run.view(attempts)
         obs = Observation(run.task.id, run.shown, graph, len(executed), mode.value, prev_action, prev_ok,
-                          feedback, tuple(executed), prev_status, env.profile.value)
+                          feedback, tuple(executed), prev_status, str(env.profile))
         reply = run.ask(obs, attempts, nodes, edges, pert)
         if reply is None:
             return
@@ -408,14 +424,14 @@ def robosr_loop(run: EpisodeRun) -> None:
             run.steps.append(StepRecord(attempts - 1, nodes, edges, reply, None, StepStatus.END, perturbation=pert))
             run.end = EndReason.AGENT_END
             return
-        text = extract_command(reply)
+        text = extract(reply)
         if text is None:
             run.steps.append(StepRecord(attempts - 1, nodes, edges, reply, None, StepStatus.UNPARSEABLE,
                                         message=UNREADABLE, perturbation=pert))
             prev_action, prev_ok, prev_status, feedback = None, False, StepStatus.UNPARSEABLE.value, UNREADABLE
             continue
-        act = world.resolve(parse_command(run.ground(text)))
-        if isinstance(act, Outcome):
+        act = read(run.ground(text))
+        if isinstance(act, Outcome) or getattr(act, "ok", None) is False:  # names not in the scene
             out = env.step_action(act, text)
         else:
             c = act
@@ -433,7 +449,7 @@ def robosr_loop(run: EpisodeRun) -> None:
         if not status.accepted:
             prev_action, prev_ok, prev_status, feedback = text, False, status.value, out.message
             continue
-        assert isinstance(act, Action) and env.state is not None
+        assert env.state is not None
         before.append(state)
         issued_at.append(perturbations)
         run.visited.append(env.state)
@@ -452,6 +468,10 @@ def _with_corruptions(run: EpisodeRun) -> tuple[StepRecord, ...]:
 
 def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRecord:
     run.attach_usage()
+    own = getattr(run.env, "finish_episode", None)
+    if own is not None:  # an environment with its own goals (a declarative domain) scores itself
+        rec: EpisodeRecord = own(run, t_start, t_score)
+        return rec
     task, agent, env = run.task, run.agent, run.env
     comp = env.comp
     world = comp.world
@@ -489,7 +509,7 @@ def finish_episode(run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRe
         official_success=bool(scores.official.success),
         strict_progress=float(scores.strict.progress or 0.0), strict_success=bool(scores.strict.success),
         official_met_any_step=bool(official_any), strict_met_any_step=bool(strict_any),
-        goal_subjects=subjects, goal_targets=targets, moved=moved, error=run.error, profile=env.profile.value,
+        goal_subjects=subjects, goal_targets=targets, moved=moved, error=run.error, profile=str(env.profile),
         parsed_goal=parsed, goal_match=match,
         seconds=t_end - t_start, agent_seconds=run.agent_seconds, scoring_seconds=t_end - t_score,
     )
@@ -511,14 +531,16 @@ def run_benchmark(
     plots: bool = False,
     profile: Profile | str | None = None,
     observe: Corruptor | None = None,
+    env: Callable[[], Any] | None = None,
 ) -> dict[str, Any]:
-    """Run (or resume) a benchmark into ``out_dir`` and return the summary (also ``summary.json``)."""
+    """Run (or resume) a benchmark into ``out_dir`` and return the summary (also ``summary.json``);
+    ``env`` makes each episode's environment (a declarative domain's, see :func:`run_episode`)."""
     from robosr.bench.parallel import execute
 
     return execute(tasks, agent_name, dict(agent_options or {}), mode=mode, seed=seed, workers=workers,
                    out_dir=out_dir, instructions=instructions, max_steps=max_steps,
                    perturb_probability=perturb_probability, on_episode=on_episode, plots=plots, profile=profile,
-                   observe=observe)
+                   observe=observe, env=env)
 
 
 def with_instructions(tasks: Iterable[Task], instructions: Mapping[int, str] | None) -> list[tuple[Task, str | None]]:

@@ -81,18 +81,13 @@ def register(app: typer.Typer) -> None:
         ] = None,
         domain: Annotated[str | None, typer.Option(
             "--domain", help="a declarative domain file or shipped name: build next_action/forward/inverse/goal_interp "
-                             "samples from its --tasks instead")] = None,
+                             "samples from its --tasks instead (the domain's own source and mix)")] = None,
         tasks: Annotated[Path | None, typer.Option("--tasks", help="with --domain: task file or folder")] = None,
-        fmt: Annotated[str, typer.Option("--format", help="with --domain: jsonl or parquet")] = "jsonl",
         per_cell: Annotated[int, typer.Option(min=1, help="ft preset: trajectories per GSR cell (k = 12, 24, 36)")] = 12,
         run_config: Annotated[Path | None, run_config_option()] = None,
     ) -> None:
         """Build a dataset (streaming, resumable, deterministic; damaged shards are rebuilt on rerun);
         with --domain, from a domain's tasks."""
-        if domain is not None:
-            from robosr.cli.domains import data_domain
-
-            return data_domain(domain, tasks, out, seed=seed, fmt=fmt)
         from dataclasses import replace
 
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
@@ -109,8 +104,15 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--engine {engine!r}: expected one of {[e.value for e in Engine]}")
         if per_cell < 1:
             raise ConfigError(f"--per-cell must be >= 1, got {per_cell}")
-        cfg = make_preset(preset, samples=samples, seed=seed, sources=parse_sources(source or [], source_share),
-                          per_cell=per_cell)
+        if domain is not None:
+            from robosr.data.sources.domain import domain_build_config
+
+            if source:
+                raise ConfigError("--domain builds from the domain's tasks alone; --source is not mixed in")
+            cfg = domain_build_config(domain, str(tasks) if tasks is not None else "", samples=samples, seed=seed)
+        else:
+            cfg = make_preset(preset, samples=samples, seed=seed, sources=parse_sources(source or [], source_share),
+                              per_cell=per_cell)
         if mix:
             cfg = replace(cfg, mix=parse_mix(mix))
         cfg.validate()

@@ -1,5 +1,6 @@
 """Declarative domains on the command line: ``robosr domain check|list|schema``, ``robosr bench domain``,
-and the ``--domain`` forms of ``robosr plan``, ``robosr pddl`` and ``robosr data build`` (which call here)."""
+and the ``--domain`` forms of ``robosr plan`` and ``robosr pddl`` (which call here); ``robosr data build
+--domain`` is the data engine's own build with the ``domain`` source."""
 
 from __future__ import annotations
 
@@ -82,45 +83,53 @@ def pddl_domain(domain_spec: str, task: Path | None, out: Path) -> None:
         typer.echo(f"{t.id}: {dp} {pp}")
 
 
-def data_domain(domain_spec: str, tasks: Path | None, out: Path, *, seed: int = 0, fmt: str = "jsonl",
-                types: str | None = None) -> None:
-    """``robosr data build --domain FILE --tasks DIR --out DIR``: next_action/forward/inverse/goal_interp samples."""
-    from robosr.domains.data import TYPES, build_domain_data
-
-    domain, loaded = _tasks(domain_spec, tasks)
-    chosen = tuple(s.strip() for s in types.split(",")) if types else TYPES
-    manifest = build_domain_data(domain, loaded, out, seed=seed, types=chosen, fmt=fmt)
-    typer.echo(f"{manifest['rows']} samples from {len(loaded)} tasks ({domain.profile}) -> {out / str(manifest['file'])}")
-    typer.echo("counts: " + json.dumps(manifest["counts"]))
-
-
 def bench_domain(
     domain: Annotated[str, typer.Option("--domain", help="domain file, or a shipped name (gsr, household, robosr)")],
     tasks: Annotated[Optional[Path], typer.Option("--tasks", help="task file or folder (default: the domain's examples)")] = None,  # noqa: UP045
-    agent: Annotated[str, typer.Option(help="planner (A* to the evaluator goal), goal-planner (goal read from the instruction) or random")] = "planner",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="folder for episodes.jsonl and summary.json")] = None,  # noqa: UP045
+    agent: Annotated[str, typer.Option(help="planner (A* to the evaluator goal), goal-planner (goal read from the "
+                                            "instruction), random, or any registered agent (llm, model, ...)")] = "planner",
+    agent_option: Annotated[Optional[list[str]], typer.Option("--agent-option", "-O", help="agent option key=value (repeatable), as in 'robosr bench gsr'")] = None,  # noqa: UP045
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="run folder (episodes.jsonl, summary.json, table.md); resumable")] = None,  # noqa: UP045
     seed: Annotated[int, typer.Option(help="agent seed")] = 0,
     max_steps: Annotated[int, typer.Option(help="turn budget per episode")] = 30,
 ) -> None:
-    """Run an agent closed-loop on a domain's task suite (symbolic environment under the domain's rules)."""
-    from robosr.domains.env import run_suite, summarize
-    from robosr.fsio import atomic_write_text
+    """Run an agent closed-loop on a domain's task suite through the standard runner (feedback mode, the
+    domain's rules and command language): the records, summary and tables of ``robosr bench gsr``."""
+    import tempfile
+
+    from robosr.agents.domain import SHORT_NAMES
+    from robosr.bench.records import StepStatus
+    from robosr.bench.runner import run_benchmark
+    from robosr.cli.bench import coerce_options
+    from robosr.domains.env import DomainEnvironment
 
     dom, loaded = _tasks(domain, tasks)
-    episodes = run_suite(dom, loaded, agent, seed=seed, max_steps=max_steps)
-    for e in episodes:
-        executed = sum(s.status == "executed" for s in e.steps)
-        typer.echo(f"{e.task}: {'success' if e.success else 'failure'}, {executed} executed / {len(e.steps)} steps"
-                   + (f" (optimal {e.optimal})" if e.optimal is not None else "")
-                   + ("" if e.success else f", unmet: {'; '.join(e.unmet)}")
-                   + (f" (agent gave up: {e.agent_error})" if e.agent_error else ""))
-    summary = {"domain": dom.name, "profile": dom.profile, "agent": agent, **summarize(episodes)}
-    typer.echo(json.dumps(summary))
+    name = SHORT_NAMES.get(agent, agent)
+    options = coerce_options(name, agent_option or [])
+    if name == "domain-random" and "seed" not in options:
+        options["seed"] = seed
+    optimal = {t.id: t.optimal for t in loaded}
+    lines: list[str] = []
+
+    def show(r):  # type: ignore[no-untyped-def]
+        executed = sum(s.status is StepStatus.EXECUTED for s in r.steps)
+        best = optimal.get(r.task_id)
+        lines.append(f"{r.task_id}: {'success' if r.strict_success else 'failure'}, {executed} executed / "
+                     f"{len(r.steps)} steps" + (f" (optimal {best})" if best is not None else "")
+                     + ("" if r.strict_success else f", progress {r.strict_progress:.2f}, ended {r.end_reason.value}")
+                     + (f" (parsed goal: {r.parsed_goal})" if r.parsed_goal and not r.strict_success else ""))
+
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_benchmark(loaded, name, options, mode="feedback", seed=seed, out_dir=out or Path(tmp),
+                                max_steps=max_steps, on_episode=show, env=lambda: DomainEnvironment(dom))
+    for line in lines:
+        typer.echo(line)
+    o = summary["overall"]
+    typer.echo(json.dumps({"domain": dom.name, "profile": dom.profile, "agent": name, "episodes": o["n"],
+                           "success_rate": o["success_rate"], "task_progress": o["strict_task_progress"],
+                           "refused": sum(o["refusals"].values()), "mean_executed": o["mean_executed"]}))
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "episodes.jsonl", "".join(json.dumps(e.to_json()) + "\n" for e in episodes))
-        atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
-        typer.echo(f"wrote {out / 'episodes.jsonl'} and {out / 'summary.json'}")
+        typer.echo(f"wrote {out / 'episodes.jsonl'}, {out / 'summary.json'} and {out / 'table.md'}")
 
 
 @domain_app.command("check")

@@ -208,6 +208,10 @@ class Checker:
         if not isinstance(meta, dict):
             return Problem.SCHEMA, f"meta is a JSON {type(meta).__name__}, expected an object"
         dyn = Dynamics(meta["dynamics"])
+        if dyn is Dynamics.DOMAIN:  # a declarative domain's row: re-checked with the domain it names
+            from robosr.data.domain import check_domain_row
+
+            return check_domain_row(row, meta, sg)
         user = msgs[1]["content"]
         if not meta.get("noise") and t is not TaskType.TEXT_TO_SCENE and scene.compact not in user:
             return Problem.PROMPT_MISMATCH, "the prompt does not show scene_graph"

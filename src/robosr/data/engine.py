@@ -27,7 +27,7 @@ from typing import Any
 
 from robosr.data.config import BuildConfig
 from robosr.data.decompose import UnitSampler
-from robosr.data.records import SPLITS, Row, TaskType
+from robosr.data.records import SPLITS, Dynamics, Row, TaskType
 from robosr.data.shards import DATA_DIR, STATE_DIR, file_damage, read_keys, write_keys, write_split_shard
 from robosr.errors import ConfigError, DataError, RobosrError
 from robosr.fsio import atomic_write_json
@@ -96,9 +96,14 @@ def run_unit(index: int) -> list[Row]:
     allowed = eps[0][0].meta.get("task_types")
     if allowed is not None:  # a source that yields only some sample types (e.g. no goals)
         quotas = {t: n for t, n in quotas.items() if t.value in allowed}
-    sampler = UnitSampler(f"{src.name[:4]}{index:07d}", [e for e, _ in eps], [tr for _, tr in eps], rng,
-                          cfg.sampling)
-    return sampler.fill(quotas)
+    make: Any = UnitSampler
+    if eps[0][0].dynamics is Dynamics.DOMAIN:  # a declarative domain's rules label (and re-check) its rows
+        from robosr.data.domain import DomainUnitSampler
+
+        make = DomainUnitSampler
+    sampler = make(f"{src.name[:4]}{index:07d}", [e for e, _ in eps], [tr for _, tr in eps], rng, cfg.sampling)
+    rows: list[Row] = sampler.fill(quotas)
+    return rows
 
 
 @dataclass(frozen=True, slots=True)

@@ -30,6 +30,7 @@ class Dynamics(StrEnum):
     ROBOSR = "robosr"  # robosr's world model (World.apply): full replay in verify
     SYMBOLIC = "symbolic"  # robosr.data.sources.symbolic verb-effect rules (VirtualHome, EPIC)
     RECORDED = "recorded"  # per-step graphs recorded from an external simulator/PDDL stepper
+    DOMAIN = "domain"  # a declarative domain's rules (robosr.domains; meta names the domain): full replay
 
 
 SPLITS = ("train", "validation", "test")

@@ -1,31 +1,59 @@
-"""A domain's closed loop: :class:`DomainEnvironment` (the runner's Environment seam) and a small episode loop.
+"""A domain as the runner's environment: :class:`DomainEnvironment`.
 
-The environment owns the true :class:`DState`, parses and applies commands under
-the domain's rules and answers with the shared outcome taxonomy
-(:class:`robosr.bench.env.Outcome`): a refusal's ``reason`` is a
-:class:`~robosr.bench.env.DomainReason`, one of the codes the domain declares, and an
-accepted command's effect note maps to an outcome as the domain's ``notes`` say (the
-``gsr`` domain: ``no_effect`` and ``no_completion`` = timeout); without a mapping, a
-command that changes nothing is ``no_effect``.  Agents: ``planner`` (A* to the evaluator's goal
-from what it observes, replanning after any surprise), ``goal-planner`` (the same, with the goal
-read from the instruction alone) and ``random`` (a uniformly drawn grounded action: the floor).
+:func:`robosr.bench.runner.run_episode` (``env=DomainEnvironment(domain)``) drives it with its
+feedback loop, so a domain episode is an ordinary :class:`~robosr.bench.records.EpisodeRecord`:
+the same records, metrics, resumable ``episodes.jsonl``, ``summary.json`` and tables as
+``robosr bench gsr``.  What the domain brings:
+
+* replies are read with the domain's command parser (:meth:`extract`, :meth:`read_command`), never
+  GSR's, and applied under the domain's rules with the shared outcome taxonomy
+  (:class:`robosr.bench.env.Outcome`): a refusal's ``reason`` is a
+  :class:`~robosr.bench.env.DomainReason`, one of the codes the domain declares (:attr:`last_reason`
+  keeps the code), and an accepted command's effect note maps to an outcome as the domain's
+  ``notes`` say (the ``gsr`` domain: ``no_effect`` and ``no_completion`` = timeout); without a
+  mapping, a command that changes nothing is ``no_effect``;
+* observations are the domain's graphs; the records' wire form (``nodes``/``edges``) adds the flag
+  states a GSR node string cannot show (``white_mug[filled]``);
+* episodes are scored under the task's :class:`~robosr.domains.goals.DGoal` (:meth:`finish_episode`):
+  ``official_*`` and ``strict_*`` are the goal's success and per-condition progress, the record's
+  ``suite`` is the domain's name and its ``family`` the task's id prefix.
+
+Only the ``feedback`` mode runs here: ``reference`` is GSR-bench's own protocol and ``perturb``
+displaces objects with GSR's rules.
 """
 
 from __future__ import annotations
 
-import random
+import re
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from robosr.bench.env import DomainReason, Outcome, StepOutcome
-from robosr.domains.goals import DGoal
-from robosr.domains.search import plan
+from robosr.bench.records import EpisodeRecord, Mode
+from robosr.domains.commands import normalize_command
 from robosr.domains.spec import Domain
 from robosr.domains.tasks import DomainTask
-from robosr.domains.world import DAction, DomainWorld, DState
-from robosr.errors import CommandParseError, ConfigError, DomainError, InstructionError
+from robosr.domains.world import DAction, DomainWorld, DOutcome, DState
+from robosr.errors import CommandParseError, ConfigError, DomainError
 from robosr.schema.graph import SceneGraph
+from robosr.schema.wire import node_string, to_wire
+
+if TYPE_CHECKING:
+    from robosr.bench.runner import EpisodeRun
+    from robosr.domains.goals import DGoal
+
+
+_ACTION = re.compile(r"^\s*(?:[-*>]\s*)?(?:\*\*)?action(?:\*\*)?\s*:", re.IGNORECASE)
+
+
+def wire_form(graph: SceneGraph) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """GSR wire strings, with the domain's flag states on the node (``white_mug[filled]``)."""
+    _, edges = to_wire(graph)
+    nodes = []
+    for n in graph.nodes:
+        flags = dict(n.attributes).get("flags")
+        nodes.append(node_string(n) + (f"[{flags}]" if flags else ""))
+    return tuple(nodes), tuple(edges)
 
 
 class DomainEnvironment:
@@ -36,42 +64,90 @@ class DomainEnvironment:
         self.profile = domain.profile
         self.world: DomainWorld | None = None
         self.state: DState | None = None
+        self.goal: DGoal | None = None
         self.last_reason: str | None = None
         self._codes = domain.reason_codes
+        self._view: tuple[DState, SceneGraph, tuple[str, ...], tuple[str, ...]] | None = None
 
+    # -- the Environment protocol ------------------------------------------------------------------------
     def reset(self, task: DomainTask) -> SceneGraph:
-        self.world = task.world(self.domain)
-        self.state = self.world.initial
-        return self.world.to_graph(self.state)
+        if not isinstance(task, DomainTask):
+            raise ConfigError(f"a DomainEnvironment runs domain tasks (robosr.domains.DomainTask), got "
+                              f"{type(task).__name__}")
+        self.world = w = task.world(self.domain)
+        self.goal = task.goal(w)
+        self.state = w.initial
+        self._view = None
+        self.last_reason = None
+        return self.observe()
 
     def _live(self) -> tuple[DomainWorld, DState]:
         if self.world is None or self.state is None:
-            raise ConfigError("DomainEnvironment.step/observe before reset")
+            raise ConfigError("DomainEnvironment used before reset()")
         return self.world, self.state
 
-    def observe(self) -> SceneGraph:
+    def view(self) -> tuple[SceneGraph, tuple[str, ...], tuple[str, ...]]:
+        """The current graph and its wire form (rendered once per state)."""
         w, s = self._live()
-        return w.to_graph(s)
+        v = self._view
+        if v is None or v[0] is not s:
+            g = w.to_graph(s)
+            v = self._view = (s, g, *wire_form(g))
+        return v[1], v[2], v[3]
+
+    def observe(self) -> SceneGraph:
+        return self.view()[0]
 
     def step(self, command: str) -> StepOutcome:
-        w, s = self._live()
-        self.last_reason = None
         try:
-            act = w.resolve(command, s)
+            act = self.read_command(command)
         except CommandParseError as exc:
             self.last_reason = "unparseable"
-            return StepOutcome(Outcome.UNPARSEABLE, None, w.to_graph(s), None, exc.reason)
-        out = act if not isinstance(act, DAction) else w.apply(s, act)
+            return StepOutcome(Outcome.UNPARSEABLE, None, self.observe(), None, exc.reason)
+        return self.step_action(act, command)
+
+    def close(self) -> None:
+        self.world = self.state = self.goal = None
+        self._view = None
+
+    # -- what the runner's loop uses -------------------------------------------------------------------------
+    def check_mode(self, mode: Mode | str) -> None:
+        if Mode(mode) is not Mode.FEEDBACK:
+            raise ConfigError(f"domain {self.domain.name!r} runs in feedback mode only (reference is GSR-bench's "
+                              f"protocol, perturb displaces with GSR's rules), got {Mode(mode).value}")
+
+    def extract(self, reply: str) -> str | None:
+        """The command of a reply under this domain's language: the first ``Action:`` line the domain's
+        parser reads, else the first bare line it reads (as :func:`robosr.world.commands.extract_command`
+        does for GSR); normalised (prefix, quotes, case), ``None`` if no line reads."""
+        w, _ = self._live()
+        lines = [ln.strip() for ln in reply.splitlines() if ln.strip()]
+        for ln in [x for x in lines if _ACTION.match(x)] + lines:
+            try:
+                w.parse(ln)
+            except CommandParseError:
+                continue
+            return normalize_command(ln, w.domain.reader)
+        return None
+
+    def read_command(self, text: str) -> DAction | DOutcome:
+        w, s = self._live()
+        return w.resolve(text, s)
+
+    def step_action(self, act: DAction | DOutcome, command: str) -> StepOutcome:
+        w, s = self._live()
+        self.last_reason = None
+        out = act if isinstance(act, DOutcome) else w.apply(s, act)
         if not out.ok:
             self.last_reason = out.reason
-            return StepOutcome(Outcome.REFUSED, command, w.to_graph(s), self.reason(out.reason), out.message)
+            return StepOutcome(Outcome.REFUSED, command, self.observe(), self.reason(out.reason), out.message)
         notes = self.domain.notes
         if out.note is not None and out.note in notes:
             status = Outcome(notes[out.note])
         else:
             status = Outcome.NO_EFFECT if out.state == s and not notes else Outcome.EXECUTED
         self.state = out.state
-        return StepOutcome(status, command, w.to_graph(out.state), None, out.message)
+        return StepOutcome(status, command, self.observe(), None, out.message)
 
     def reason(self, code: str | None) -> DomainReason:
         """The typed reason of a refusal; a code the domain does not declare is a bug in the domain."""
@@ -80,160 +156,71 @@ class DomainEnvironment:
                               f"{self.domain.name!r} (declared: {sorted(self._codes)})")
         return DomainReason(code)
 
-    def close(self) -> None:
-        self.world = self.state = None
+    def set_state(self, state: DState) -> None:
+        self.state = state
+
+    # -- scoring -------------------------------------------------------------------------------------------
+    def finish_episode(self, run: EpisodeRun, t_start: float, t_score: float) -> EpisodeRecord:
+        """The episode's record, scored under the task's goal (see the module docstring)."""
+        w, s = self._live()
+        goal = self.goal
+        assert goal is not None
+        task: Any = run.task
+        assert run.end is not None
+        ev = goal.evaluate(w, s)
+        progress = sum(c.met for c in ev) / len(ev) if ev else 1.0
+        success = all(c.met for c in ev)
+        visited: list[Any] = list(run.visited)  # this environment's states (DState)
+        met_any = success or any(goal.satisfied(w, v) for v in dict.fromkeys(visited))
+        _, nodes, edges = self.view()
+        loc = w.domain.location_relations
+        before = {f[1]: f for f in w.initial.facts if f[0] in loc}
+        moved = tuple((f[1], f[0], f[2]) for f in sorted(s.facts) if f[0] in loc and before.get(f[1]) != f)
+        subjects, targets = goal_roles(goal, w)
+        parsed, match = _goal_parse(run.agent, goal, w)
+        t_end = time.perf_counter()
+        return EpisodeRecord(
+            task_id=task.id, number=None, suite=self.domain.name, level="", family=task.id.split("/")[0],
+            agent=run.agent.name, privileged=bool(run.agent.privileged), mode=run.mode, seed=run.seed,
+            max_steps=run.budget, instruction=run.shown, steps=tuple(run.steps), end_reason=run.end,
+            final_nodes=nodes, final_edges=edges, official_progress=progress, official_success=success,
+            strict_progress=progress, strict_success=success, official_met_any_step=met_any,
+            strict_met_any_step=met_any, goal_subjects=subjects, goal_targets=targets, moved=moved, error=run.error,
+            profile=self.profile, parsed_goal=parsed, goal_match=match, seconds=t_end - t_start,
+            agent_seconds=run.agent_seconds, scoring_seconds=t_end - t_score)
 
 
-# -- agents ------------------------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class Turn:
-    """What an agent sees each turn; ``goal`` is the evaluator's (only the oracle ``planner`` reads it)."""
+def goal_roles(goal: DGoal, world: DomainWorld) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """``(subjects, targets)`` of the goal's binary facts, in scene order."""
+    from robosr.domains.goals import Lit, Seq
 
-    world: DomainWorld
-    instruction: str
-    goal: DGoal
-    observed: SceneGraph
-    history: tuple[str, ...]
-
-
-Agent = Callable[[Turn], str | None]  # None: done
-
-
-def planner_agent(*, from_instruction: bool = False) -> Agent:
-    """Plans optimally from the observed scene; replans whenever the observation is not the predicted one.
-    With ``from_instruction`` (the ``goal-planner``) the goal is read from the instruction
-    (:func:`robosr.domains.interpret.interpret`) instead of taken from the evaluator."""
-    expected: dict[str, object] = {}
-
-    def act(turn: Turn) -> str | None:
-        world = turn.world
-        s = world.state_of(turn.observed)
-        if from_instruction:
-            if "goal" not in expected:
-                from robosr.domains.interpret import interpret
-
-                expected["goal"] = interpret(turn.instruction, world, s)
-            goal = expected["goal"]
-            assert isinstance(goal, DGoal)
-        else:
-            goal = turn.goal
-        if goal.satisfied(world, s):
-            return None
-        queue = expected.get("queue")
-        if not isinstance(queue, list) or expected.get("state") != s or not queue:
-            result = plan(world, goal, s)
-            if not result.solved:
-                return None
-            queue = list(result.actions)
-        a = queue.pop(0)
-        expected["queue"], expected["state"] = queue, world.apply(s, a).state
-        return world.text(a)
-
-    return act
+    subjects: set[str] = set()
+    targets: set[str] = set()
+    for p in goal.parts:
+        if isinstance(p, Lit) and not p.negated:
+            subjects.add(p.fact[1])
+            targets.update(p.fact[2:])
+        elif isinstance(p, Seq):
+            subjects.update(x for g in p.groups for x in g)
+            targets.add(p.target)
+    names = world.names
+    return tuple(n for n in names if n in subjects), tuple(n for n in names if n in targets)
 
 
-def random_agent(seed: int = 0) -> Agent:
-    rng = random.Random(seed)
-
-    def act(turn: Turn) -> str | None:
-        world = turn.world
-        if turn.goal.satisfied(world, world.state_of(turn.observed)):
-            return None
-        return world.text(rng.choice(world.ground_actions()))
-
-    return act
-
-
-AGENTS: dict[str, Callable[[int], Agent]] = {
-    "planner": lambda seed: planner_agent(),
-    "goal-planner": lambda seed: planner_agent(from_instruction=True),
-    "random": random_agent,
-}
+def _goal_parse(agent: Any, goal: DGoal, world: DomainWorld) -> tuple[str | None, str | None]:
+    """A goal-reading agent's parse (``parsed_dgoal``; ``None``: it could not read the instruction) and
+    how it compares with the evaluator's goal: exact, equivalent (the same conditions in another
+    order) or wrong (a Goal Understanding Error)."""
+    text = getattr(agent, "parsed_goal", None)
+    text = text if isinstance(text, str) else None
+    if not hasattr(agent, "parsed_dgoal"):
+        return text, None
+    parsed = agent.parsed_dgoal
+    if parsed is None:
+        return text, "not_parsed"
+    if parsed == goal:
+        return text, "exact"
+    return text, "equivalent" if set(parsed.parts) == set(goal.parts) else "wrong"
 
 
-@dataclass(frozen=True, slots=True)
-class DomainStep:
-    command: str | None
-    status: str
-    reason: DomainReason | None
-    message: str
-
-
-@dataclass(frozen=True, slots=True)
-class DomainEpisode:
-    task: str
-    agent: str
-    profile: str
-    success: bool
-    progress: float
-    steps: tuple[DomainStep, ...]
-    optimal: int | None
-    seconds: float
-    unmet: tuple[str, ...] = field(default_factory=tuple)
-    agent_error: str | None = None  # the agent gave up (e.g. an instruction it cannot read)
-
-    def to_json(self) -> dict[str, object]:
-        return {"format": "robosr.domain_episode", "version": 1, "task": self.task, "agent": self.agent,
-                "profile": self.profile, "success": self.success, "progress": round(self.progress, 6),
-                "steps": [{"command": s.command, "status": s.status, "reason": s.reason.value if s.reason else None,
-                           "message": s.message}
-                          for s in self.steps],
-                "executed": sum(s.status == Outcome.EXECUTED for s in self.steps), "optimal": self.optimal,
-                "unmet": list(self.unmet), "agent_error": self.agent_error, "seconds": round(self.seconds, 6)}
-
-
-def run_episode(env: DomainEnvironment, task: DomainTask, agent: Agent, agent_name: str,
-                max_steps: int = 30) -> DomainEpisode:
-    t0 = time.perf_counter()
-    observed = env.reset(task)
-    world = env.world
-    assert world is not None
-    goal = task.goal(world)
-    history: list[str] = []
-    steps: list[DomainStep] = []
-    agent_error = None
-    for _ in range(max_steps):
-        try:
-            command = agent(Turn(world, task.instruction, goal, observed, tuple(history)))
-        except InstructionError as exc:
-            agent_error = str(exc)
-            break
-        if command is None:
-            break
-        out = env.step(command)
-        steps.append(DomainStep(command, out.status.value,
-                                out.reason if isinstance(out.reason, DomainReason) else None, out.message))
-        observed = out.graph
-        if out.status is Outcome.EXECUTED:
-            history.append(command)
-    final = env.state
-    assert final is not None
-    ev = goal.evaluate(world, final)
-    env.close()
-    return DomainEpisode(task.id, agent_name, env.profile, all(c.met for c in ev),
-                         sum(c.met for c in ev) / len(ev) if ev else 1.0, tuple(steps), task.optimal,
-                         time.perf_counter() - t0, tuple(c.description for c in ev if not c.met), agent_error)
-
-
-def run_suite(domain: Domain, tasks: list[DomainTask], agent: str, *, seed: int = 0,
-              max_steps: int = 30) -> list[DomainEpisode]:
-    if agent not in AGENTS:
-        raise ConfigError(f"unknown domain agent {agent!r}; known: {sorted(AGENTS)}")
-    env = DomainEnvironment(domain)
-    return [run_episode(env, t, AGENTS[agent](seed + i), agent, max_steps) for i, t in enumerate(tasks)]
-
-
-def summarize(episodes: list[DomainEpisode]) -> dict[str, object]:
-    """Success rate, mean progress and plan efficiency (optimal / executed commands, over successes)."""
-    n = len(episodes)
-    ok = [e for e in episodes if e.success]
-    eff = [e.optimal / max(1, sum(s.status == Outcome.EXECUTED for s in e.steps)) if e.optimal else 1.0
-           for e in ok if e.optimal is not None]
-    return {"episodes": n, "success_rate": round(len(ok) / n, 6) if n else None,
-            "mean_progress": round(sum(e.progress for e in episodes) / n, 6) if n else None,
-            "efficiency": round(sum(eff) / len(eff), 6) if eff else None,
-            "refused": sum(s.status == Outcome.REFUSED for e in episodes for s in e.steps)}
-
-
-__all__ = ["AGENTS", "DomainEnvironment", "DomainEpisode", "DomainStep", "Turn", "planner_agent", "random_agent",
-           "run_episode", "run_suite", "summarize"]
+__all__ = ["DomainEnvironment", "goal_roles", "wire_form"]

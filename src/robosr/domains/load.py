@@ -63,9 +63,44 @@ def domain_from_document(doc: Any, source: str) -> Domain:
     return compile_domain(doc, source)
 
 
+_LOADED: dict[str, Domain] = {}  # profile -> the domain of that name loaded last in this process
+
+
 def load_domain(spec: str | Path) -> Domain:
-    """A domain from a file path, a shipped name (``household``) or a profile name (``domain:household``)."""
+    """A domain from a file path, a shipped name (``household``) or a profile name (``domain:household``).
+
+    A profile name first finds the domain of that name loaded last in this process (a user's file:
+    agents told ``domain:sorting`` at reset find the domain the environment runs), then a shipped one."""
     s = str(spec)
+    if s.startswith(PREFIX) and s in _LOADED:
+        return _LOADED[s]
+    domain = _load(s)
+    _LOADED[domain.profile] = domain
+    return domain
+
+
+def domain_ref(domain: Domain) -> str:
+    """What a sample records to load ``domain`` again: its shipped name, else its file (absolute)."""
+    if domain.name in shipped_domains() and Path(domain.source) == shipped_path(domain.name):
+        return domain.name
+    p = Path(domain.source)
+    return str(p.resolve()) if p.exists() else domain.source
+
+
+_BY_REF: dict[str, Domain] = {}
+
+
+def domain_by_ref(ref: str) -> Domain:
+    """:func:`load_domain` memoised by reference (samples, rewards and checks load one domain many times)."""
+    hit = _BY_REF.get(ref)
+    if hit is None:
+        if len(_BY_REF) > 64:
+            _BY_REF.clear()
+        hit = _BY_REF[ref] = load_domain(ref)
+    return hit
+
+
+def _load(s: str) -> Domain:
     name = s[len(PREFIX):] if s.startswith(PREFIX) else s
     p = Path(s)
     if not p.exists() and "/" not in name and not name.endswith((".yaml", ".yml", ".json")):
@@ -87,4 +122,4 @@ def world_for_profile(profile: str, graph: SceneGraph) -> World | DomainWorld:
     return World(graph, profile)
 
 
-__all__ = ["PREFIX", "world_for_profile", "domain_from_document", "load_domain", "read_document", "shipped_domains", "shipped_tasks"]
+__all__ = ["PREFIX", "domain_by_ref", "domain_ref", "world_for_profile", "domain_from_document", "load_domain", "read_document", "shipped_domains", "shipped_tasks"]

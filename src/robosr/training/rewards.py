@@ -26,6 +26,12 @@ Each reward is a callable with trl's reward-function signature
 data engine's ``scene_graph`` (robosr JSON of SG_t), ``goal`` (goal JSON) and
 ``valid_objects`` (node ids of SG_t).  trl sums them with ``reward_weights``
 (λ1..λ4) and logs each separately.
+
+Declarative domains (:mod:`robosr.domains`): a row whose ``goal`` column is a domain goal document
+(``robosr.domain_goal``: the domain's shipped name or file, and the goal text; what
+``robosr data build --domain`` writes) is scored under that domain -- completions are read with the
+domain's command parser, the goal is the domain's goal over its relations and states (ordering
+included) and ``R_P`` steps the domain's rules.
 """
 
 from __future__ import annotations
@@ -59,6 +65,8 @@ class ParsedCompletion:
     kind: CompletionKind
     command: Command | None  # the first executable primitive (the one a runner would execute)
     primitives: int  # executable primitives in the whole output (END not counted)
+    objects: tuple[str, ...] = ()  # under a domain: the names the first primitive's parameters take
+    action: Any = None  # under a domain: that primitive as text the domain parses
 
 
 _PREFIX = re.compile(r"^\s*(?:[-*>]\s*)?(?:\*\*)?action(?:\*\*)?\s*:\s*(?:\*\*)?\s*", re.IGNORECASE)
@@ -117,6 +125,59 @@ class _Scene:
     goal: Goal | None
     satisfied: bool
     progress: float
+    domain: Any = None  # a _DomainScene when the row's goal names a declarative domain
+
+    def parse(self, text: str) -> ParsedCompletion:
+        return parse_completion(text) if self.domain is None else self.domain.parse(text)
+
+
+class _DomainScene:
+    """SG_t under a declarative domain: its compiled world, the grounded goal, the domain's parser."""
+
+    def __init__(self, graph: SceneGraph, ref: str, goal_text: str) -> None:
+        from robosr.data.domain import ground_text
+        from robosr.domains.load import domain_by_ref
+        from robosr.domains.world import DomainWorld
+
+        self.world = DomainWorld(domain_by_ref(ref), graph)
+        self.goal = ground_text(goal_text, self.world)
+        self.state = self.world.initial
+        self.words = frozenset({"end"} | {w.lower() for a in self.world.domain.actions for syn in a.syntax
+                                          for tok in syn.split() if not tok.startswith("{") for w in tok.split("|")})
+
+    def parse(self, text: str) -> ParsedCompletion:
+        """As :func:`parse_completion`, with the domain's command forms."""
+        first: ParsedCompletion | None = None
+        count = 0
+        for raw in text.splitlines():
+            line = raw.strip()
+            if not line or line.lower().startswith("reasoning"):
+                continue
+            body = _PREFIX.sub("", line)
+            if _END.match(body):
+                if first is None:
+                    first = ParsedCompletion(CompletionKind.END, None, 0)
+                continue
+            try:
+                _, args = self.world.parse(body)
+            except CommandParseError:
+                continue
+            count += 1
+            if first is None:
+                first = ParsedCompletion(CompletionKind.COMMAND, None, 0, args, body)
+        if first is None:
+            return ParsedCompletion(CompletionKind.UNPARSEABLE, None, count)
+        return ParsedCompletion(first.kind, None, count, first.objects, first.action)
+
+    def progress_after(self, parsed: ParsedCompletion) -> float | None:
+        """The goal's progress after the completion's command, ``None`` if the domain refuses it."""
+        from robosr.domains.world import DAction
+
+        act = self.world.resolve(parsed.action, self.state)
+        if not isinstance(act, DAction):
+            return None
+        out = self.world.apply(self.state, act)
+        return self.goal.progress(self.world, out.state) if out.ok else None
 
 
 @lru_cache(maxsize=4096)
@@ -128,6 +189,18 @@ def _scene(scene_graph: str, goal: str) -> _Scene:
         raise DataError(f"reward column 'scene_graph' is not robosr scene-graph JSON: {exc}") from None
     if not goal:
         return _Scene(graph, None, False, 0.0)
+    from robosr.prompts.domain import read_goal_document
+
+    try:
+        doc = read_goal_document(goal)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise DataError(f"reward column 'goal' is not goal JSON: {exc}") from None
+    if doc is not None:
+        try:
+            d = _DomainScene(graph, *doc)
+        except RobosrError as exc:
+            raise DataError(f"reward column 'goal' names domain {doc[0]!r}, which cannot score it: {exc}") from None
+        return _Scene(graph, None, d.goal.satisfied(d.world, d.state), d.goal.progress(d.world, d.state), d)
     try:
         g = goal_from_json(json.loads(goal))
     except (json.JSONDecodeError, RobosrError) as exc:
@@ -151,10 +224,11 @@ def step_reward(parsed: ParsedCompletion, goal_satisfied: bool, alpha: float) ->
 
 
 def grounding_reward(parsed: ParsedCompletion, valid_objects: Sequence[str]) -> float:
-    if parsed.command is None:
+    names = _objects(parsed.command) if parsed.command is not None else parsed.objects
+    if not names:
         return 0.0
     valid = set(valid_objects)
-    return 1.0 if all(name in valid for name in _objects(parsed.command)) else 0.0
+    return 1.0 if all(name in valid for name in names) else 0.0
 
 
 def termination_reward(parsed: ParsedCompletion, goal_satisfied: bool, beta: float) -> float:
@@ -165,6 +239,9 @@ def termination_reward(parsed: ParsedCompletion, goal_satisfied: bool, beta: flo
 
 def progress_reward(parsed: ParsedCompletion, scene: _Scene) -> float:
     """One world-model step: 1 if the command executes and the goal's progress rises."""
+    if scene.domain is not None:
+        after = scene.domain.progress_after(parsed) if parsed.action is not None else None
+        return 1.0 if after is not None and after > scene.progress else 0.0
     if parsed.command is None or scene.goal is None:
         return 0.0
     out = apply_command(scene.graph, parsed.command)
@@ -174,26 +251,32 @@ def progress_reward(parsed: ParsedCompletion, scene: _Scene) -> float:
 
 
 _WORD = re.compile(r"[A-Za-z0-9_]+")
+_NAME_WORD = re.compile(r"[A-Za-z0-9_/\-]+")
 _VERBS = frozenset(v.value for v in Verb) | {"end"}
 _PREPS = frozenset({"in", "on", "into", "onto", "inside", "to"})
 
 
-def format_reward(text: str, valid_objects: Sequence[str]) -> float:
-    """Graded progress towards one grounded command, in [0, 1] (see the module docstring)."""
+def format_reward(text: str, valid_objects: Sequence[str], domain: _DomainScene | None = None) -> float:
+    """Graded progress towards one grounded command, in [0, 1] (see the module docstring); under a
+    ``domain`` its command words count as verbs and its parser decides what parses."""
     line = next((ln.strip() for ln in text.splitlines()
                  if ln.strip() and not ln.strip().lower().startswith("reasoning")), "")
     prefixed = bool(_PREFIX.match(line))
     body = _PREFIX.sub("", line) if prefixed else line
-    words = _WORD.findall(body)
+    words = (_WORD if domain is None else _NAME_WORD).findall(body)  # domain names may hold '/' (parts)
     if not words:
         return 0.25 if prefixed else 0.0
     valid = set(valid_objects)
-    known = sum(1 for w in words if w in valid or w.lower() in _VERBS or w.lower() in _PREPS) / len(words)
+    verbs = _VERBS if domain is None else domain.words
+    known = sum(1 for w in words if w in valid or w.lower() in verbs or w.lower() in _PREPS) / len(words)
     score = 0.25 * prefixed + 0.5 * known
     if _END.match(body):
         return score + 0.25
     try:
-        parse_command(body)
+        if domain is None:
+            parse_command(body)
+        else:
+            domain.world.parse(body)
     except CommandParseError:
         return score
     return score + 0.25
@@ -221,8 +304,8 @@ class _Reward:
         valid = _column(kwargs, "valid_objects", n) if self.needs_valid else [()] * n
         out = []
         for comp, sg, goal, objs in zip(completions, graphs, goals, valid):
-            parsed = parse_completion(completion_text(comp))
-            out.append(self.score(parsed, _scene(sg, goal or ""), list(objs or ())))
+            scene = _scene(sg, goal or "")
+            out.append(self.score(scene.parse(completion_text(comp)), scene, list(objs or ())))
         return out
 
     needs_valid = False
@@ -266,7 +349,13 @@ class FormatReward(_Reward):
     def __call__(self, prompts: Sequence[Any] | None = None, completions: Sequence[Any] = (),
                  **kwargs: Any) -> list[float]:
         valid = _column(kwargs, "valid_objects", len(completions))  # needs no scene: no graph parse
-        return [format_reward(completion_text(c), list(v or ())) for c, v in zip(completions, valid)]
+        goals = list(kwargs.get("goal") or [""] * len(completions))
+        graphs = list(kwargs.get("scene_graph") or [""] * len(completions))
+        out = []
+        for c, v, goal, sg in zip(completions, valid, goals, graphs):
+            dom = _scene(sg, goal).domain if goal and "robosr.domain_goal" in goal else None  # a domain's words
+            out.append(format_reward(completion_text(c), list(v or ()), dom))
+        return out
 
     def score(self, parsed: ParsedCompletion, scene: _Scene, valid_objects: list[str]) -> float:
         raise NotImplementedError  # pragma: no cover - __call__ works on the raw text

@@ -31,7 +31,7 @@ class SourceConfig(Protocol):
 
 SOURCES: Registry[type] = Registry("data source")
 
-_BUILTIN = ("procedural", "virtualhome", "behavior", "bddl_activities", "epic", "gsr_cells")
+_BUILTIN = ("procedural", "virtualhome", "behavior", "bddl_activities", "epic", "gsr_cells", "domain")
 
 
 def _load_builtins() -> None:
