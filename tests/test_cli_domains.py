@@ -159,5 +159,8 @@ def test_shipped_gsr_domain_by_name(tmp_path: Path, capsys: pytest.CaptureFixtur
     bench = tmp_path / "bench"
     assert main(["bench", "domain", "--domain", "gsr", "--agent", "goal-planner", "--out", str(bench)]) == 0
     summary = json.loads((bench / "summary.json").read_text())
-    assert summary["profile"] == "domain:gsr" and summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0
+    assert summary["profile"] == "domain:gsr" and summary["overall"]["success_rate"] == 1.0
+    episodes = [json.loads(line) for line in (bench / "episodes.jsonl").read_text().splitlines()]
+    assert all(e["strict_success"] and sum(s["status"] == "executed" for s in e["steps"]) == rows[e["task_id"]]["optimal"]
+               for e in episodes)  # optimal: efficiency 1.0
     capsys.readouterr()

@@ -122,7 +122,8 @@ class DomainEnvironment:
         does for GSR); normalised (prefix, quotes, case), ``None`` if no line reads."""
         w, _ = self._live()
         lines = [ln.strip() for ln in reply.splitlines() if ln.strip()]
-        for ln in [x for x in lines if _ACTION.match(x)] + lines:
+        # an 'Action:' line's payload, as GSR-bench's reply parser hands the validator only the command
+        for ln in [_ACTION.sub("", x).strip() for x in lines if _ACTION.match(x)] + lines:
             try:
                 w.parse(ln)
             except CommandParseError:
