@@ -196,7 +196,10 @@ def test_environment_outcomes_follow_the_notes() -> None:
 
 def test_shipped_gsr_tasks_plan_optimally_and_complete() -> None:
     from robosr.domains import load_tasks, shipped_tasks
-    from robosr.domains.env import run_suite, summarize
+    from robosr.agents.base import build_agent
+    from robosr.bench.records import StepStatus
+    from robosr.bench.runner import run_episode
+    from robosr.domains.env import DomainEnvironment
     from robosr.domains.search import bfs, plan
 
     tasks = load_tasks(shipped_tasks("gsr"), domain())
@@ -208,9 +211,11 @@ def test_shipped_gsr_tasks_plan_optimally_and_complete() -> None:
     plate = next(t for t in tasks if t.id == "gsr/plate")
     rw = plate.world(load_domain("robosr"))
     assert plan(rw, plate.goal(rw)).length == 1
-    for agent in ("planner", "goal-planner"):
-        summary = summarize(run_suite(domain(), tasks, agent))
-        assert summary["success_rate"] == 1.0 and summary["efficiency"] == 1.0 and summary["refused"] == 0, agent
+    for agent in ("domain-planner", "domain-goal-planner"):  # through the standard runner
+        for t in tasks:
+            r = run_episode(t, build_agent(agent), mode="feedback", max_steps=30, env=DomainEnvironment(domain()))
+            assert r.strict_success and r.executed == t.optimal, (agent, t.id)
+            assert not any(s.status is StepStatus.REFUSED for s in r.steps), (agent, t.id)
 
 
 def test_shipped_gsr_tasks_plan_like_the_builtin_gsr_planner() -> None:
