@@ -195,10 +195,10 @@ def test_environment_outcomes_follow_the_notes() -> None:
 
 
 def test_shipped_gsr_tasks_plan_optimally_and_complete() -> None:
-    from robosr.domains import load_tasks, shipped_tasks
     from robosr.agents.base import build_agent
     from robosr.bench.records import StepStatus
     from robosr.bench.runner import run_episode
+    from robosr.domains import load_tasks, shipped_tasks
     from robosr.domains.env import DomainEnvironment
     from robosr.domains.search import bfs, plan
 
