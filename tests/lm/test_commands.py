@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import functools
-
 import pytest
 
 from robosr.errors import ConfigError
 from robosr.lm.commands import command_grammar, command_roles, graph_command_grammar
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 from robosr.world.commands import Command, format_command
+from tests.lm.grammar_helpers import accepts
 
 
 def _tasks():  # type: ignore[no-untyped-def]
@@ -38,36 +37,14 @@ pytest.importorskip("llguidance")
 pytest.importorskip("transformers")
 
 
-@functools.cache
-def _tok():  # type: ignore[no-untyped-def]
-    import llguidance.hf
-    from tokenizers import Tokenizer
-    from transformers import PreTrainedTokenizerFast
-
-    from robosr.lm.models import qwen3_tokenizer_dir
-
-    tok = PreTrainedTokenizerFast(tokenizer_object=Tokenizer.from_file(f"{qwen3_tokenizer_dir()}/tokenizer.json"),
-                                  eos_token="<|im_end|>")
-    return tok, llguidance.hf.from_tokenizer(tok)
-
-
-def _accepts(grammar: str, text: str) -> bool:
-    import llguidance
-
-    tok, ll = _tok()
-    m = llguidance.LLMatcher(ll, llguidance.LLMatcher.grammar_from_lark(grammar))
-    assert not m.is_error(), m.get_error()
-    return all(m.consume_token(t) for t in tok.encode(text, add_special_tokens=False)) and m.is_accepting()
-
-
 def test_grammar_accepts_canonical_commands_and_rejects_the_rest() -> None:
     g = graph_command_grammar(_tasks()["gsr-180"].graph, reasoning_tokens=16)
     for cmd in (Command.move("red_cube1", "short_cabinet/drawer_low"), Command.move("milk", "blue_box", "on"),
                 Command.move("yellow_book", "table"), Command.open("short_cabinet/drawer_high"),
                 Command.close("short_cabinet/drawer_high")):
-        assert _accepts(g, f"Action: {format_command(cmd)}"), cmd
-    assert _accepts(g, "Action: END")
-    assert _accepts(g, "Reasoning: the red cube goes to the low drawer\nAction: move red_cube1 in blue_box")
+        assert accepts(g, f"Action: {format_command(cmd)}"), cmd
+    assert accepts(g, "Action: END")
+    assert accepts(g, "Reasoning: the red cube goes to the low drawer\nAction: move red_cube1 in blue_box")
     for bad in ("Action: move purple_cube9 in blue_box",  # not in the scene
                 "Action: move table in blue_box",  # the table does not move
                 "Action: move red_cube1 in red_mug1",  # a mug receives nothing here
@@ -80,15 +57,15 @@ def test_grammar_accepts_canonical_commands_and_rejects_the_rest() -> None:
                 "Reasoning: a\x0cb\nAction: END",  # str.splitlines() breaks there
                 "move red_cube1 in blue_box",  # the Action: prefix
                 "Action: END\nAction: END"):
-        assert not _accepts(g, bad), bad
+        assert not accepts(g, bad), bad
 
 
 def test_reasoning_line_is_capped_or_forbidden() -> None:
     graph = _tasks()["gsr-1"].graph
     long = "Reasoning: " + " ".join(["cube"] * 30) + "\nAction: END"
-    assert not _accepts(graph_command_grammar(graph, reasoning_tokens=8), long)
-    assert _accepts(graph_command_grammar(graph, reasoning_tokens=64), long)
-    assert not _accepts(graph_command_grammar(graph, reasoning_tokens=0), "Reasoning: x\nAction: END")
+    assert not accepts(graph_command_grammar(graph, reasoning_tokens=8), long)
+    assert accepts(graph_command_grammar(graph, reasoning_tokens=64), long)
+    assert not accepts(graph_command_grammar(graph, reasoning_tokens=0), "Reasoning: x\nAction: END")
     assert "open" not in graph_command_grammar(graph)  # nothing opens in this scene
 
 
@@ -96,4 +73,4 @@ def test_empty_roles_leave_only_end() -> None:
     from robosr.lm.commands import CommandRoles
 
     g = command_grammar(CommandRoles((), (), (), ()), reasoning_tokens=0)
-    assert _accepts(g, "Action: END") and not _accepts(g, "Action: move a in b")
+    assert accepts(g, "Action: END") and not accepts(g, "Action: move a in b")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import functools
-
 import pytest
 
 pytest.importorskip("llguidance")
@@ -12,27 +10,7 @@ pytest.importorskip("transformers")
 from robosr.data.goal_spec import samples
 from robosr.lm.constrained import decoding_grammar
 from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
-
-
-@functools.cache
-def _tok():  # type: ignore[no-untyped-def]
-    import llguidance.hf
-    from tokenizers import Tokenizer
-    from transformers import PreTrainedTokenizerFast
-
-    from robosr.lm.models import qwen3_tokenizer_dir
-
-    tok = PreTrainedTokenizerFast(tokenizer_object=Tokenizer.from_file(f"{qwen3_tokenizer_dir()}/tokenizer.json"),
-                                  eos_token="<|im_end|>")
-    return tok, llguidance.hf.from_tokenizer(tok)
-
-
-def _accepts(grammar: str, text: str) -> bool:
-    import llguidance
-
-    tok, ll = _tok()
-    m = llguidance.LLMatcher(ll, llguidance.LLMatcher.grammar_from_lark(grammar))
-    return all(m.consume_token(t) for t in tok.encode(text, add_special_tokens=False)) and m.is_accepting()
+from tests.lm.grammar_helpers import accepts
 
 
 def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
@@ -40,13 +18,13 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     for s in items:
         g = decoding_grammar(list(dict.fromkeys([*scene_names(s.graph), *s.graph.ids])), scene_kinds(s.graph),
                              scene_colours(s.graph), *scene_roles(s.graph))
-        assert _accepts(g, s.text), s.text
+        assert accepts(g, s.text), s.text
     s = items[0]
     g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph))
-    assert not _accepts(g, "purple_cube42 in table")
-    assert not _accepts(g, "every cube into table")
+    assert not accepts(g, "purple_cube42 in table")
+    assert not accepts(g, "every cube into table")
     roles = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
     cube = next(n for n in s.graph.ids if "cube" in n or "mug" in n)
-    assert _accepts(roles, f"{cube} on table")
-    assert not _accepts(roles, f"table in {cube}")  # a subject must move, a target must receive
-    assert not _accepts(roles, f"{cube} open")
+    assert accepts(roles, f"{cube} on table")
+    assert not accepts(roles, f"table in {cube}")  # a subject must move, a target must receive
+    assert not accepts(roles, f"{cube} open")

@@ -123,6 +123,17 @@ class Camera:
         with np.errstate(divide="ignore", invalid="ignore"):
             return pc[:, 0] / z * self.fx + self.cx, pc[:, 1] / z * self.fy + self.cy, z
 
+    def pixel_box(self, points: np.ndarray) -> tuple[int, int, int, int]:
+        """``(u0, u1, v0, v1)``: the pixel rectangle (half-open, clipped to the image) covering the
+        projections of ``points``; the whole image when any point is at or behind the camera."""
+        import numpy as np
+
+        u, v, z = self.project(points)
+        if np.any(z <= 1e-6):
+            return 0, self.width, 0, self.height
+        return (max(0, int(np.floor(u.min()))), min(self.width, int(np.ceil(u.max())) + 1),
+                max(0, int(np.floor(v.min()))), min(self.height, int(np.ceil(v.max())) + 1))
+
     # -- serialisation -----------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
         return {"format": CAMERA_FORMAT, "version": CAMERA_VERSION, "width": self.width, "height": self.height,

@@ -88,19 +88,14 @@ def fitted_silhouette(o: ObjectGeometry, camera: Camera) -> tuple[np.ndarray, np
     then tilt about local x) or, for a standing cylindrical body, a vertical cylinder."""
     import numpy as np
 
-    w, h = camera.width, camera.height
+    w = camera.width
     rot = _rotation(o)
     half = np.asarray(o.half, dtype=float)
     centre = np.asarray(o.centre, dtype=float)
     body = body_of(o.category, o.asset)
     cylinder = body.shape is Shape.CYLINDER and not o.tilt and o.half[1] == body.half[1]
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * half
-    u, v, z = camera.project(corners @ rot.T + centre)
-    if np.any(z <= 1e-6):
-        u0, u1, v0, v1 = 0, w, 0, h
-    else:
-        u0, u1 = max(0, int(np.floor(u.min()))), min(w, int(np.ceil(u.max())) + 1)
-        v0, v1 = max(0, int(np.floor(v.min()))), min(h, int(np.ceil(v.max())) + 1)
+    u0, u1, v0, v1 = camera.pixel_box(corners @ rot.T + centre)
     if u0 >= u1 or v0 >= v1:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     us = (np.arange(u0, u1) + 0.5 - camera.cx) / camera.fx

@@ -71,7 +71,12 @@ def robosr_planning_user(
     history: Sequence[str] = (),
     feedback: str | None = None,
 ) -> str:
-    lines = [f"Scene:\n{render_compact(graph)}", f"Task: {instruction}"]
+    return planning_turn(render_compact(graph), instruction, history, feedback)
+
+
+def planning_turn(scene: str, instruction: str, history: Sequence[str] = (), feedback: str | None = None) -> str:
+    """The per-step user message around an already rendered scene (GSR's and a domain's share it)."""
+    lines = [f"Scene:\n{scene}", f"Task: {instruction}"]
     if history:
         lines.append("Done: " + "; ".join(history))
     if feedback:

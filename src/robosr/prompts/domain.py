@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from robosr.prompts import END, Message
+from robosr.prompts import END, Message, planning_turn
 from robosr.schema.graph import SceneGraph
 from robosr.schema.text import render_compact
 
@@ -98,13 +98,7 @@ def scene_text(graph: SceneGraph) -> str:
 
 def planning_user(graph: SceneGraph, instruction: str, history: Sequence[str] = (),
                   feedback: str | None = None) -> str:
-    lines = [f"Scene:\n{scene_text(graph)}", f"Task: {instruction}"]
-    if history:
-        lines.append("Done: " + "; ".join(history))
-    if feedback:
-        lines.append(f"Last command refused: {feedback}")
-    lines.append("Next action?")
-    return "\n".join(lines)
+    return planning_turn(scene_text(graph), instruction, history, feedback)
 
 
 def planning_messages(domain: Domain, graph: SceneGraph, instruction: str, history: Sequence[str] = (),

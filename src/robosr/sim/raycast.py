@@ -94,12 +94,7 @@ def render(prims: list[Prim], camera: Camera, *, amodal: bool = False) -> Render
     light = np.array([0.3, 0.9, 0.4])
     light /= np.linalg.norm(light)
     for p in prims:
-        u, v, z = camera.project(_corners(p))
-        if np.any(z <= 1e-6):
-            u0, u1, v0, v1 = 0, w, 0, h
-        else:
-            u0, u1 = max(0, int(np.floor(u.min()))), min(w, int(np.ceil(u.max())) + 1)
-            v0, v1 = max(0, int(np.floor(v.min()))), min(h, int(np.ceil(v.max())) + 1)
+        u0, u1, v0, v1 = camera.pixel_box(_corners(p))
         if u0 >= u1 or v0 >= v1:
             continue
         idx = (np.arange(v0, v1)[:, None] * w + np.arange(u0, u1)[None, :]).ravel()
