@@ -146,3 +146,14 @@ def test_openai_backend_without_server_grammar_is_free(server: tuple[str, list[d
         build_agent("model", backend="openai", served_model="m", server_grammar="xgrammar")
     with pytest.raises(ConfigError, match="reasoning_tokens"):
         build_agent("model", backend="openai", served_model="m", reasoning_tokens=-1)
+
+
+def test_domain_profile_replies_pass_through_without_the_gsr_grammar(server: tuple[str, list[dict[str, Any]]]) -> None:
+    """Under a domain profile the GSR command grammar and reply tidying would cut the domain's commands."""
+    url, seen = server
+    agent = build_agent("model", backend="openai", served_model="m", base_url=url + "/v1",
+                        server_grammar="structured_outputs")
+    agent.reset("t", GRAPH)
+    reply = agent.act(Observation("t", "t", GRAPH, 0, "feedback", profile="domain:household"))
+    assert reply.startswith("Reasoning: put it away\nAction: move red_cube1 in blue_box\nAction: END")
+    assert not any(k in seen[0] for k in ("structured_outputs", "guided_grammar"))

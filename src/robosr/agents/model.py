@@ -161,6 +161,10 @@ def normalise_reply(text: str) -> str:
     return text
 
 
+def _is_domain(obs: Observation) -> bool:
+    return obs.profile.startswith("domain:")
+
+
 class _Generator:
     """Local weights, loaded once per (paths, device, dtype) and shared by agents of one process."""
 
@@ -305,6 +309,8 @@ class ModelAgent:
 
     def act(self, obs: Observation) -> str:
         self._remember(obs)
+        if _is_domain(obs):  # a domain's own command language: no GSR grammar, its parser reads the reply
+            return self.generate([self.messages(obs)], None, tidy=False)[0]
         return self.generate([self.messages(obs)], [obs.graph])[0]
 
     def act_batch(self, observations: Sequence[Observation], histories: Sequence[Sequence[str]]) -> list[str]:
@@ -314,12 +320,15 @@ class ModelAgent:
         caller runs the episodes)."""
         if len(histories) != len(observations):
             raise ConfigError(f"act_batch: {len(observations)} observations but {len(histories)} histories")
-        return self.generate([self.messages(o, h) for o, h in zip(observations, histories)],
-                             [o.graph for o in observations])
+        chats = [self.messages(o, h) for o, h in zip(observations, histories)]
+        if any(_is_domain(o) for o in observations):
+            return self.generate(chats, None, tidy=False)
+        return self.generate(chats, [o.graph for o in observations])
 
-    def generate(self, chats: Sequence[list[Message]], graphs: Sequence[SceneGraph] | None = None) -> list[str]:
+    def generate(self, chats: Sequence[list[Message]], graphs: Sequence[SceneGraph] | None = None, *,
+                 tidy: bool = True) -> list[str]:
         """Replies to ``chats``; with ``graphs`` (one per chat) and constrained decoding, each under its
-        graph's command grammar."""
+        graph's command grammar; ``tidy``: cut each reply to a reasoning line + the first GSR command."""
         cfg = self.config
         if graphs is not None and len(graphs) != len(chats):
             raise ConfigError(f"generate: {len(chats)} chats but {len(graphs)} graphs")
@@ -332,7 +341,7 @@ class ModelAgent:
             for i in range(0, len(chats), cfg.batch_size):
                 raw.extend(self._gen.generate(chats[i:i + cfg.batch_size], cfg, grammars[i:i + cfg.batch_size]))
         self.last_raw = raw[-1] if raw else ""
-        return [normalise_reply(r) for r in raw]
+        return [normalise_reply(r) for r in raw] if tidy else [r.strip() for r in raw]
 
     def _complete(self, chat: list[Message], grammar: str | None) -> str:
         """One request; the grammar rides in the body as the server's extension names it."""
