@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -225,20 +226,27 @@ class EffectBounds:
 
 
 def effect_bounds(domain: S.Domain) -> EffectBounds:
+    return EffectBounds(*_most(_bounds(sch.effects, domain) for sch in domain.actions))
+
+
+_Bounds = tuple[float, dict[str, float], dict[str, float]]
+
+
+def _most(bounds: Iterable[_Bounds]) -> _Bounds:
+    """The largest of each bound over alternatives (actions, or the cases of one effect)."""
     place = 0.0
     add: dict[str, float] = {}
     dele: dict[str, float] = {}
-    for sch in domain.actions:
-        p, a, d = _bounds(sch.effects, domain)
+    for p, a, d in bounds:
         place = max(place, p)
         for k, v in a.items():
             add[k] = max(add.get(k, 0.0), v)
         for k, v in d.items():
             dele[k] = max(dele.get(k, 0.0), v)
-    return EffectBounds(place, add, dele)
+    return place, add, dele
 
 
-def _bounds(effects: tuple[S.Effect, ...], domain: S.Domain) -> tuple[float, dict[str, float], dict[str, float]]:
+def _bounds(effects: tuple[S.Effect, ...], domain: S.Domain) -> _Bounds:
     place = 0.0
     add: dict[str, float] = {}
     dele: dict[str, float] = {}
@@ -272,16 +280,7 @@ def _bounds(effects: tuple[S.Effect, ...], domain: S.Domain) -> tuple[float, dic
             for k in (every if isinstance(e, S.HookEffect) else set(d)):
                 bump(dele, k, math.inf)
         elif isinstance(e, S.Cases):
-            cp = 0.0
-            ca: dict[str, float] = {}
-            cd: dict[str, float] = {}
-            for c in e.cases:
-                p, a, d = _bounds(c.do, domain)
-                cp = max(cp, p)
-                for k, v in a.items():
-                    ca[k] = max(ca.get(k, 0.0), v)
-                for k, v in d.items():
-                    cd[k] = max(cd.get(k, 0.0), v)
+            cp, ca, cd = _most(_bounds(c.do, domain) for c in e.cases)
             place += cp
             for k, v in ca.items():
                 bump(add, k, v)

@@ -147,18 +147,14 @@ class GrammarDecoder:
                 if matcher is not None:
                     if not matcher.consume_token(tok):  # pragma: no cover - the mask forbids this
                         break
-                    if matcher.is_stopped():
-                        out.append(tok)
-                        break
-                    # fast-forward: tokens the grammar forces (the rest of a name only one scene name
-                    # starts with, a keyword) go through the model in one call instead of one call each
-                    forced = [t for t in matcher.compute_ff_tokens()[: max_new_tokens - len(out) - 1] if t not in eos]
-                    if forced:
-                        step += forced[: matcher.try_consume_tokens(forced)]
+                    if not matcher.is_stopped():
+                        # fast-forward: tokens the grammar forces (the rest of a name only one scene name
+                        # starts with, a keyword) go through the model in one call instead of one each
+                        forced = [t for t in matcher.compute_ff_tokens()[: max_new_tokens - len(out) - 1]
+                                  if t not in eos]
+                        step += forced[: matcher.try_consume_tokens(forced)] if forced else []
                 out += step
-                if matcher is not None and matcher.is_stopped():
-                    break
-                if len(out) >= max_new_tokens:
+                if len(out) >= max_new_tokens or (matcher is not None and matcher.is_stopped()):
                     break
                 res = model(input_ids=torch.tensor([step], dtype=torch.long), past_key_values=past, use_cache=True)
                 past = res.past_key_values
