@@ -124,12 +124,7 @@ def graph_payload(nodes: tuple[str, ...] | list[str], edges: tuple[str, ...] | l
 
 def parse_graph_payload(text: str, topic: str = SCENE_GRAPH) -> WireGraph:
     """Strict reading of a graph message; anything else is a :class:`ProtocolError` naming the fault."""
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ProtocolError(f"{topic}: not valid JSON ({exc.msg} at char {exc.pos}): {text!r:.120}") from None
-    if not isinstance(doc, dict):
-        raise ProtocolError(f"{topic}: expected a JSON object, got {type(doc).__name__}")
+    doc = _json_object(text, topic)
     unknown = set(doc) - {"timestamp", "nodes", "edges"}
     if unknown:
         raise ProtocolError(f"{topic}: unknown keys {sorted(unknown)}; expected timestamp, nodes, edges")
