@@ -2,6 +2,7 @@
 
     python benchmarks/bench_goals.py [--parsers rules model cascade] [--per-cell 2] [--seeds 0]
                                      [--spec-samples 40] [--adapter DIR] [--data runs/goals/data]
+                                     [--model-opt quantize=int8] [--suites ...]
 
 Suites:
   * ``original``     the bundled GSR sample and generated tasks with their own instructions;
@@ -9,7 +10,8 @@ Suites:
                      nothing in goal_spec data or in the rules is derived from them);
   * ``in-construction`` / ``held-out-construction`` / ``held-out-family``: goal_spec ``test`` rows
                      (``heldout`` = none / construction / family), scenes never trained on; rows whose
-                     own goal no plan reaches (over a box's capacity) are skipped.
+                     own goal no plan reaches (over a box's capacity) are skipped, and so are held-out
+                     constructions of the held-out family (held out twice, they measure neither).
 For benchmark tasks TP is the official Task Progress of a ``goal-planner`` episode (reference mode);
 for goal_spec rows it is the progress of the sample's goal after executing the A* plan of the parsed
 goal.  GA = goal accuracy (:func:`robosr.bench.goal_accuracy.goal_accuracy`); ms = mean parse time.
@@ -21,11 +23,13 @@ import argparse
 import json
 import time
 from collections import defaultdict
+from itertools import islice
 
 from robosr.agents.goal_planner import GoalPlannerAgent
 from robosr.agents.goalparse import build_parser
 from robosr.bench.goal_accuracy import goal_accuracy
 from robosr.bench.runner import run_episode
+from robosr.data.goal_spec import HELD_OUT_FAMILIES
 from robosr.errors import GoalError
 from robosr.planning.search import PlanStatus, plan
 from robosr.schema.jsonio import loads as graph_loads
@@ -118,6 +122,8 @@ def main() -> None:
     ap.add_argument("--spec-samples", type=int, default=40, help="goal_spec test rows per held-out kind")
     ap.add_argument("--data", default="runs/goals/data/goal_spec.parquet")
     ap.add_argument("--adapter", default="", help="model parser adapter (default: the shipped one)")
+    ap.add_argument("--model-opt", action="append", default=[], metavar="KEY=VALUE",
+                    help="another model parser option, e.g. quantize=int8 or threads=1 (model parser only)")
     ap.add_argument("--suites", nargs="+", default=["original", "held-out-b", "in-construction",
                                                      "held-out-construction", "held-out-family"])
     args = ap.parse_args()
@@ -128,11 +134,19 @@ def main() -> None:
         test = [r for r in pq.read_table(args.data).to_pylist() if r["split"] == "test"]
         for kind, suite in (("none", "in-construction"), ("construction", "held-out-construction"),
                             ("family", "held-out-family")):
-            picked = [r for r in test if r["heldout"] == kind and _reachable(r)][: args.spec_samples]
-            spec[suite] = picked
+            # a held-out construction on a held-out family is held out twice and measures neither: left out
+            # lazily: A* checks reachability only until the suite is full, not on every test row
+            spec[suite] = list(islice((r for r in test if r["heldout"] == kind
+                                       and not (kind == "construction" and r["family"] in HELD_OUT_FAMILIES)
+                                       and _reachable(r)), args.spec_samples))
     print("cells: TP/GA per cell (GCG/SAS/SOD x level for tasks; goal family for goal_spec rows)")
     for name in args.parsers:
-        opts = {"adapter": args.adapter} if name == "model" and args.adapter else {}
+        opts: dict[str, object] = {}
+        if name == "model":
+            opts = {"adapter": args.adapter} if args.adapter else {}
+            for kv in args.model_opt:
+                k, _, v = kv.partition("=")
+                opts[k] = int(v) if v.isdigit() else {"true": True, "false": False}.get(v, v)
         timed = _Timed(build_parser(name, **opts))
         for seed in args.seeds:
             tasks = generate_tasks(args.per_cell, seed)

@@ -60,6 +60,10 @@ def test_parser_options_and_names_are_checked() -> None:
         build_parser("rules", colour="red")
     with pytest.raises(ConfigError):
         build_parser("cascade", order="rules,llm")  # llm without an endpoint model
+    with pytest.raises(ConfigError, match="quantize"):  # the model's options reach it through a cascade
+        build_agent("goal-planner", parser="cascade", quantize="int4")
+    with pytest.raises(ConfigError, match="quantize"):
+        build_agent("goal-planner", parser="model", quantize="int4")
 
 
 def test_goal_planner_with_rules_solves_the_bundled_sample_and_says_its_goal() -> None:

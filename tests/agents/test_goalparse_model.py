@@ -17,7 +17,7 @@ from robosr.bench.goal_accuracy import goal_accuracy
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 from robosr.world.goal_text import parse_goal_text
 
-MIN_CORRECT = 7  # of the 9 bundled instructions: the shipped adapter gets 8 (see its model card)
+MIN_CORRECT = 8  # of the 9 bundled instructions: the shipped adapter gets all 9 (see its model card)
 
 
 @pytest.fixture(scope="module")

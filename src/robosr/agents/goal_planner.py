@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from robosr.agents.base import AGENTS, AgentConfig
 from robosr.agents.goalparse import GoalParse, GoalParser, build_parser
+from robosr.agents.goalparse.model import model_options
 from robosr.agents.interpreter.agent import InterpreterAgent
 from robosr.agents.interpreter.interpret import Interpretation
 from robosr.errors import ConfigError
@@ -65,12 +66,14 @@ class GoalPlannerAgent(InterpreterAgent):
 @dataclass(frozen=True)
 class GoalPlannerConfig(AgentConfig):
     """``parser``: a registered goal parser (rules, model, llm, cascade); ``llm_model`` appends the LLM to a
-    cascade (or configures ``parser=llm``); ``adapter`` overrides the shipped model adapter."""
+    cascade (or configures ``parser=llm``); ``adapter`` overrides the shipped model adapter and ``quantize``
+    (``int8``) quantizes the model parser, alone or in a cascade."""
 
     name: ClassVar[str] = "goal-planner"
     privileged: ClassVar[bool] = False
     parser: str = "cascade"
     adapter: str = ""
+    quantize: str = ""
     llm_base_url: str = "http://127.0.0.1:8000/v1"
     llm_model: str = ""
     replan_every_step: bool = True
@@ -79,12 +82,13 @@ class GoalPlannerConfig(AgentConfig):
     def build(self) -> GoalPlannerAgent:
         opts: dict[str, Any] = {}
         if self.parser == "cascade":
-            opts = {"llm_base_url": self.llm_base_url, "llm_model": self.llm_model}
+            opts = {"llm_base_url": self.llm_base_url, "llm_model": self.llm_model,
+                    "model_adapter": self.adapter, "model_quantize": self.quantize}
         elif self.parser == "llm":
             if not self.llm_model:
                 raise ConfigError("goal-planner parser=llm needs llm_model (the model the endpoint serves)")
             opts = {"base_url": self.llm_base_url, "model": self.llm_model}
-        elif self.parser == "model" and self.adapter:
-            opts = {"adapter": self.adapter}
+        elif self.parser == "model":
+            opts = model_options(self.adapter, self.quantize)
         return GoalPlannerAgent(build_parser(self.parser, **opts), replan_every_step=self.replan_every_step,
                                 max_expansions=self.max_expansions)

@@ -211,7 +211,7 @@ class _Generator:
         if device == "auto":
             device = "cuda" if torch.cuda.is_available() else "cpu"
         self.device = device
-        self.model = model.to(device).eval()  # type: ignore[arg-type]
+        self.model = model.to(device).eval()  # type: ignore[arg-type,unused-ignore]
         self.torch = torch
         self._decoder: Any = None
 

@@ -159,9 +159,14 @@ def _sentence(fr: _Frame, g: SceneGraph, rng: random.Random, construction: str, 
         feats.append("ordinal_position")
     if relative:
         feats.append("relative_clause")
+    dest, prep = I.dest_phrase(fr.target, g, rng, ordinal), I.preposition(fr.target, g, rng)
+    if fr.spec[0] == "colour" and not relative and rng.random() < 0.12:  # "of the cubes, move the red ones to X"
+        feats.append("ones_anaphora")
+        plural = I.kind_word(fr.spec[2], rng, True)
+        rest = I.construct(construction, I.Phrase(I.OBJECTS_SLOT, True), dest, prep, rng)
+        return I.ones_anaphora(plural, fr.spec[1], rest, rng)
     objs = I.objects_phrase(fr.spec, g, len(fr.objects), rng, relative=relative)
-    return I.construct(construction, objs, I.dest_phrase(fr.target, g, rng, ordinal), I.preposition(fr.target, g, rng),
-                       rng)
+    return I.construct(construction, objs, dest, prep, rng)
 
 
 def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSample | None:
@@ -222,9 +227,10 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
         if not conds:
             return None
         kp = I.objects_phrase(("kinds", *kinds) if len(kinds) > 1 else ("kind", kinds[0]), g, 0, rng)
-        construction = rng.choice(("imperative", "modal_request", "declarative_want", "question"))
+        construction = rng.choice(("imperative", "modal_request", "declarative_want", "question", "declarative_should"))
         lead = {"imperative": "{v} {o} {p}", "modal_request": "could you {v} {o} {p}?",
-                "declarative_want": "i want {o} sorted {p}", "question": "how about putting {o} {p}?"}[construction]
+                "declarative_want": "i want {o} sorted {p}", "question": "how about putting {o} {p}?",
+                "declarative_should": "{o} should go {p}"}[construction]
         text = lead.format(v=rng.choice(I.PUT + ("sort",)), o=kp.text, p=I.colour_match_phrase(rng))
         goal = Goal(tuple(conds))
     else:  # distinct / colour_groups: drawers, nothing else in them
@@ -250,11 +256,19 @@ def make_sample(g: SceneGraph, family: str, rng: random.Random) -> GoalSpecSampl
             kinds = sorted({g.node(x).category for x in members})
             op = I.objects_phrase(("kinds", *kinds) if len(kinds) > 1 else ("kind", kinds[0]), g, 0, rng)
             how = I.colour_groups_phrase(rng)
-        construction = rng.choice(("imperative", "modal_request", "declarative_want"))
+        construction = rng.choice(("imperative", "modal_request", "declarative_want", "declarative_should"))
         where = rng.choice(("into the drawers", "in the cabinet", "into the cabinet's drawers", "across the drawers"))
         core = f"{rng.choice(I.PUT)} {op.text} {where}, {how}"
         text = {"imperative": core, "modal_request": f"could you {core}?",
-                "declarative_want": f"i want {op.text} {where}, {how}"}[construction]
+                "declarative_want": f"i want {op.text} {where}, {how}",
+                "declarative_should": f"{op.text} {rng.choice(('should go', 'need to go', 'belong'))} {where}, {how}"
+                }[construction]
+        if family == "distinct" and rng.random() < 0.3:  # the distinctness as the verb: "separate X into drawers"
+            construction = "distinct_verb"
+            noun = rng.choice(I.DRAWER_NOUNS)
+            text = rng.choice((f"separate {op.text} into different {noun}s", f"split {op.text} up across the {noun}s",
+                               f"spread {op.text} over the {noun}s, no two together",
+                               f"distribute {op.text} among the {noun}s, one in each"))
         goal = Goal((assign, *only_conditions(assign)))
     protect = set(scene_names(g)) | set(g.ids)
     return GoalSpecSample(I.noise(text, rng, tuple(protect)), g, goal, render_goal(compact_goal(goal, g)), family,

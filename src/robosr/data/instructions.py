@@ -207,19 +207,39 @@ MOVE_CONSTRUCTIONS = ("imperative", "modal_request", "declarative_want", "declar
 def distinct_phrase(rng: random.Random, drawers: bool) -> str:
     noun = rng.choice(DRAWER_NOUNS) if drawers else "box"
     return rng.choice((f"each in a different {noun}", f"one per {noun}", f"each in its own {noun}",
-                       f"no two in the same {noun}", f"one item per {noun}", f"every one in a separate {noun}"))
+                       f"no two in the same {noun}", f"one item per {noun}", f"every one in a separate {noun}",
+                       f"in separate {noun}s", f"in different {noun}s", f"so that no {noun} holds two of them",
+                       f"keeping them apart, one to a {noun}", f"never two in one {noun}",
+                       f"so that they are all in different {noun}s", f"spread out, a {noun} apiece"))
 
 
 def colour_match_phrase(rng: random.Random) -> str:
     return rng.choice(("into the box of the same colour", "into the box matching its colour",
                        "into their matching coloured boxes", "into the boxes by colour",
-                       "each into the box of its own colour", "so that each lands in the box with its colour"))
+                       "each into the box of its own colour", "so that each lands in the box with its colour",
+                       "into whichever box has the same colour", "into the same-coloured boxes",
+                       "so the colours match the boxes", "into the box that matches", "by matching colours to boxes",
+                       "so that every box gets the ones of its colour"))
 
 
 def colour_groups_phrase(rng: random.Random) -> str:
     return rng.choice(("by colour, one colour per drawer", "grouped by colour with each colour in its own drawer",
                        "so that every drawer holds a single colour", "sorted by colour, a different drawer for each colour",
-                       "with one drawer for each colour"))
+                       "with one drawer for each colour", "separated by colour, a drawer per colour",
+                       "so that no drawer mixes colours", "keeping each colour together in a drawer of its own"))
+
+
+OBJECTS_SLOT = "\x00"  # stands for the objects in a sentence built before they are worded
+
+
+def ones_anaphora(kind_plural: str, colour: str, rest: str, rng: random.Random) -> str:
+    """A kind named first, then picked out by colour with "ones": "of the cubes, move the red ones to X".
+
+    ``rest`` is the sentence with :data:`OBJECTS_SLOT` where the objects go."""
+    lead, ones = rng.choice(((f"of the {kind_plural}, ", "the"), (f"see the {kind_plural}? ", "the"),
+                             (f"there are some {kind_plural} here. ", "the"), (f"{kind_plural}: ", "only the"),
+                             (f"looking at the {kind_plural}, ", "the")))
+    return lead + rest.replace(OBJECTS_SLOT, f"{ones} {colour} ones")
 
 
 def noise(text: str, rng: random.Random, protect: Sequence[str] = ()) -> str:

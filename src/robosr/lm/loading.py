@@ -18,14 +18,31 @@ class LoadedLM:
     eos_ids: tuple[int, ...]
 
 
+QUANTIZE_MODES = ("", "int8")  # "": float32 weights; "int8": dynamic int8 ``Linear`` weights
+
+
+def check_quantize(quantize: str, where: str) -> None:
+    """:class:`ConfigError` naming ``where`` unless ``quantize`` is one of :data:`QUANTIZE_MODES`."""
+    if quantize not in QUANTIZE_MODES:
+        raise ConfigError(f"{where}: quantize must be one of {list(QUANTIZE_MODES)}, got {quantize!r}")
+
+
 @functools.cache
-def load_lm(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0) -> LoadedLM:
-    """``base`` may be ``pkg:NAME``; with ``gguf_file`` the weights are de-quantised by transformers."""
+def load_lm(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0, quantize: str = "") -> LoadedLM:
+    """``base`` may be ``pkg:NAME``; with ``gguf_file`` the weights are de-quantised by transformers.
+
+    ``quantize="int8"``: after the adapter merge, every ``Linear`` gets int8 weights with dynamic
+    activation scales (torch's ``quantize_dynamic``): a quarter of the bytes read per decoded token,
+    which is what bounds CPU decoding.  ``""`` keeps float32.
+    """
+    check_quantize(quantize, "load_lm")
     import torch
     from transformers import AutoModelForCausalLM, AutoTokenizer
 
+    from robosr.lm.memory import keep_freed_memory
     from robosr.lm.models import ensure_pad, resolve_local
 
+    keep_freed_memory()
     if threads:
         torch.set_num_threads(threads)
     src = resolve_local(base)
@@ -41,6 +58,8 @@ def load_lm(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0)
         from peft import PeftModel
 
         model = PeftModel.from_pretrained(model, adapter).merge_and_unload()
+    if quantize == "int8":
+        model = torch.ao.quantization.quantize_dynamic(model.eval(), {torch.nn.Linear}, dtype=torch.qint8)
     eos = [i for t in ("<|im_end|>", "<|endoftext|>") if isinstance(i := tok.convert_tokens_to_ids(t), int)
            and i >= 0 and i != tok.unk_token_id]
     if tok.eos_token_id is not None:

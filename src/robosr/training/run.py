@@ -212,7 +212,11 @@ def write_run_files(recipe: Recipe, report: TrainReport) -> None:
 
 
 def quiet_libraries() -> None:
-    """Offline: no hub look-ups (weights are local paths)."""
+    """Offline: no hub look-ups (weights are local paths); freed tensor memory stays in the process
+    (:func:`robosr.lm.memory.keep_freed_memory`, about 30 % off a CPU step)."""
+    from robosr.lm.memory import keep_freed_memory
+
+    keep_freed_memory()
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
     os.environ.setdefault("TOKENIZERS_PARALLELISM", "false")

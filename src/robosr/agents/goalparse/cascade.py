@@ -52,10 +52,13 @@ class CascadeConfig(GoalParserConfig):
     order: str = "rules,model"  # comma-separated parser names (each with its default options)
     llm_base_url: str = "http://127.0.0.1:8000/v1"
     llm_model: str = ""  # set: 'llm' is appended (unless already in ``order``)
+    model_adapter: str = ""  # the model parser's adapter (default: the shipped one)
+    model_quantize: str = ""  # the model parser's ``quantize`` ("" or "int8")
 
     def build(self) -> CascadeParser:
         from robosr.agents.goalparse.base import build_parser, parser_config
         from robosr.agents.goalparse.llm import LLMGoalParserConfig
+        from robosr.agents.goalparse.model import model_options
 
         names = [n.strip() for n in self.order.split(",") if n.strip()]
         if not names or "cascade" in names:
@@ -70,6 +73,7 @@ class CascadeConfig(GoalParserConfig):
             if n == "llm":
                 parsers.append(_Lazy(n, llm.build))
             else:
-                parser_config(n)  # unknown names fail now, not at the first refusal
-                parsers.append(_Lazy(n, lambda n=n: build_parser(n)))  # type: ignore[misc]
+                opts = model_options(self.model_adapter, self.model_quantize) if n == "model" else {}
+                parser_config(n, opts)  # unknown names or options fail now, not at the first refusal
+                parsers.append(_Lazy(n, lambda n=n, opts=opts: build_parser(n, **opts)))  # type: ignore[misc]
         return CascadeParser(parsers)
