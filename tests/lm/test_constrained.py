@@ -10,7 +10,7 @@ pytest.importorskip("transformers")
 from robosr.data.goal_spec import samples
 from robosr.lm.constrained import decoding_grammar
 from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
-from tests.lm.grammar_helpers import accepts
+from tests.lm.grammar_helpers import accepts, tokenizer
 
 
 def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
@@ -28,3 +28,38 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     assert accepts(roles, f"{cube} on table")
     assert not accepts(roles, f"table in {cube}")  # a subject must move, a target must receive
     assert not accepts(roles, f"{cube} open")
+
+
+def _tiny_llama(vocab: int):  # type: ignore[no-untyped-def]
+    import torch
+    from transformers import LlamaConfig, LlamaForCausalLM
+
+    torch.manual_seed(0)
+    cfg = LlamaConfig(vocab_size=vocab, hidden_size=32, intermediate_size=64, num_hidden_layers=2,
+                      num_attention_heads=4, num_key_value_heads=2, tie_word_embeddings=True,
+                      initializer_range=0.3)  # large weights: varied choices, not the first allowed token
+    return LlamaForCausalLM(cfg).eval()
+
+
+def test_decoding_shortcuts_choose_the_same_tokens_as_the_full_model() -> None:
+    """Scoring only the allowed rows of the output head, and reusing a prompt opening's keys and
+    values, are exact: the same text as full logits over the whole prompt, and in the grammar."""
+    from robosr.lm.constrained import GrammarDecoder
+
+    tok, ll = tokenizer()
+    model = _tiny_llama(len(tok))
+    dec = GrammarDecoder(tok)
+    opening = tok.encode("Names: ", add_special_tokens=False)
+    prefix = dec.prompt_prefix(model, opening)
+    for s in list(samples(6, 3)):
+        g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
+        ids = opening + tok.encode(", ".join(scene_names(s.graph)) + "\nGoal:", add_special_tokens=False)
+        full = dec.generate(model, ids, g, max_new_tokens=24, full_head=True)
+        assert dec.generate(model, ids, g, max_new_tokens=24) == full
+        assert dec.generate(model, ids, g, max_new_tokens=24, prefix=prefix) == full
+        unconstrained = dec.generate(model, ids, None, max_new_tokens=5)
+        assert dec.generate(model, ids, None, max_new_tokens=5, prefix=prefix) == unconstrained
+    other = dec.prompt_prefix(model, tok.encode("Instruction:", add_special_tokens=False))
+    ids = opening + tok.encode("table", add_special_tokens=False)
+    g = decoding_grammar(["table", "red_cube1"], ["cube"], ["red"])
+    assert dec.generate(model, ids, g, prefix=other) == dec.generate(model, ids, g)  # not its prefix: ignored

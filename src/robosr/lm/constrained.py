@@ -12,9 +12,13 @@ look-arounds).  xgrammar and outlines were therefore not needed.
 
 from __future__ import annotations
 
+import copy
+import functools
+import inspect
 import json
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from robosr.errors import ConfigError
@@ -113,8 +117,14 @@ class GrammarDecoder:
         return str(spec)
 
     def generate(self, model: Any, prompt_ids: Sequence[int], grammar: str | None, *, max_new_tokens: int = 96,
-                 eos_ids: Sequence[int] = ()) -> str:
-        """Greedy continuation of ``prompt_ids``; with ``grammar``, every token is one the grammar allows."""
+                 eos_ids: Sequence[int] = (), full_head: bool = False, prefix: PromptPrefix | None = None) -> str:
+        """Greedy continuation of ``prompt_ids``; with ``grammar``, every token is one the grammar allows.
+
+        Under a grammar only the allowed tokens' logits are computed (a few rows of the output head
+        instead of all 49k: the head is a sixth of SmolLM2's weights read per token); ``full_head``
+        computes them all, as a check that the choice is the same.  ``prefix`` (from
+        :meth:`prompt_prefix`): when ``prompt_ids`` starts with it, its keys and values are reused.
+        """
         import llguidance.torch as lt
         import torch
 
@@ -125,22 +135,22 @@ class GrammarDecoder:
             if matcher.is_error():
                 raise ConfigError(f"decoding grammar rejected by llguidance: {matcher.get_error()}")
             bitmask = lt.allocate_token_bitmask(1, self._lltok.vocab_size)
+        step_fn = _Stepper(model, split=matcher is not None and not full_head)
         eos = set(eos_ids) | {self._lltok.eos_token}
         out: list[int] = []
+        ids = list(prompt_ids)
         with torch.inference_mode():
-            ids = torch.tensor([list(prompt_ids)], dtype=torch.long)
-            res = model(input_ids=ids, use_cache=True)
-            past = res.past_key_values
+            if prefix is not None and prefix.model is model and len(ids) > len(prefix.ids) \
+                    and tuple(ids[:len(prefix.ids)]) == prefix.ids:
+                step_fn.cache = copy.deepcopy(prefix.cache)  # the forward passes extend it in place
+                ids = ids[len(prefix.ids):]
+            hidden = step_fn(ids)
             for _ in range(max_new_tokens):
-                logits = res.logits[:, -1, :].float()
                 if matcher is not None and bitmask is not None:
                     lt.fill_next_token_bitmask(matcher, bitmask, 0)
-                    width = min(logits.shape[-1], self._lltok.vocab_size)
-                    view = logits[:, :width]
-                    lt.apply_token_bitmask_inplace(view, bitmask)
-                    if logits.shape[-1] > width:
-                        logits[:, width:] = float("-inf")
-                tok = int(torch.argmax(logits, dim=-1))
+                    tok = step_fn.best_allowed(hidden, bitmask[0], self._lltok.vocab_size)
+                else:
+                    tok = int(torch.argmax(step_fn.logits(hidden), dim=-1))
                 if tok in eos:
                     break
                 step = [tok]
@@ -156,9 +166,18 @@ class GrammarDecoder:
                 out += step
                 if len(out) >= max_new_tokens or (matcher is not None and matcher.is_stopped()):
                     break
-                res = model(input_ids=torch.tensor([step], dtype=torch.long), past_key_values=past, use_cache=True)
-                past = res.past_key_values
+                hidden = step_fn(step)
         return str(self.tokenizer.decode(out, skip_special_tokens=True))
+
+    def prompt_prefix(self, model: Any, prompt_ids: Sequence[int]) -> PromptPrefix:
+        """The keys and values of ``prompt_ids`` (a prompt's fixed opening: system message, field name),
+        computed once so that each :meth:`generate` starting with it pays only for the rest."""
+        import torch
+
+        step_fn = _Stepper(model, split=False)
+        with torch.inference_mode():
+            step_fn(list(prompt_ids))
+        return PromptPrefix(model, tuple(prompt_ids), step_fn.cache)
 
     def logits_processor(self, grammars: Sequence[str | None], eos_id: int | None = None) -> GrammarLogitsProcessor:
         """A ``transformers`` logits processor constraining row ``i`` of a batched ``generate`` to ``grammars[i]``
@@ -229,3 +248,80 @@ class GrammarLogitsProcessor:
         if scores.shape[-1] > width:
             scores[idx, width:] = float("-inf")
         return scores
+
+
+@dataclass(frozen=True)
+class PromptPrefix:
+    """A prompt opening's token ids and its key/value cache under ``model``."""
+
+    model: Any
+    ids: tuple[int, ...]
+    cache: Any
+
+
+# Causal LMs whose logits are exactly ``lm_head(last hidden state)`` (no soft-capping or scaling), so
+# scoring a subset of the head's rows gives those tokens' logits.
+_PLAIN_HEAD_MODELS = frozenset({"llama", "mistral", "qwen2", "qwen3"})
+
+
+def _cache_keyword(model: Any) -> str:
+    """transformers renamed ``past_key_values`` to ``cache`` within 5.x: the one this model's forward takes."""
+    params = inspect.signature(model.forward).parameters
+    return "cache" if "cache" in params else "past_key_values"
+
+
+class _Stepper:
+    """Incremental forward passes of one sequence: the last position's hidden state (``split``: the
+    decoder alone; the output head is applied to the rows the grammar allows) or its logits."""
+
+    def __init__(self, model: Any, split: bool) -> None:
+        import torch
+
+        head = model.get_output_embeddings() if hasattr(model, "get_output_embeddings") else None
+        self.split = (split and getattr(getattr(model, "config", None), "model_type", "") in _PLAIN_HEAD_MODELS
+                      and type(head) is torch.nn.Linear and head.bias is None and hasattr(model, "get_decoder"))
+        self.net = model.get_decoder() if self.split else model
+        self.head = head
+        self.kw = _cache_keyword(self.net)
+        self.cache: Any = None
+
+    def __call__(self, ids: list[int]) -> Any:
+        import torch
+
+        kw: dict[str, Any] = {"use_cache": True}
+        if self.cache is not None:
+            kw[self.kw] = self.cache
+        if not self.split:
+            kw["logits_to_keep"] = 1
+        res = self.net(input_ids=torch.tensor([ids], dtype=torch.long), **kw)
+        self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
+        return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
+
+    def logits(self, state: Any) -> Any:
+        return (state @ self.head.weight.T if self.split else state).float()
+
+    def best_allowed(self, state: Any, bits: Any, vocab: int) -> int:
+        """The highest-scoring token among those set in the llguidance bitmask row ``bits``."""
+        import torch
+
+        if not self.split:  # every logit, the forbidden ones masked to -inf
+            import llguidance.torch as lt
+
+            logits = state.float()
+            width = min(logits.shape[-1], vocab)
+            view = logits[:, :width]
+            lt.apply_token_bitmask_inplace(view, bits.unsqueeze(0))
+            logits[:, width:] = float("-inf")
+            return int(torch.argmax(logits, dim=-1))
+        allowed = torch.nonzero(((bits.unsqueeze(-1) >> _bit_shifts()) & 1).flatten()).flatten()
+        allowed = allowed[allowed < min(self.head.weight.shape[0], vocab)]
+        if allowed.numel() == 0:  # pragma: no cover - llguidance always allows EOS or a token
+            return int(torch.argmax(self.logits(state), dim=-1))
+        return int(allowed[int(torch.argmax(state[0] @ self.head.weight[allowed].T))])
+
+
+@functools.cache
+def _bit_shifts() -> Any:
+    import torch
+
+    return torch.arange(32, dtype=torch.int32)

@@ -59,8 +59,12 @@ def goal_spec_user(graph: SceneGraph, instruction: str) -> str:
 
 
 def goal_spec_messages(graph: SceneGraph, instruction: str) -> list[Message]:
-    return [{"role": "system", "content": GOAL_SPEC_SYSTEM},
-            {"role": "user", "content": goal_spec_user(graph, instruction)}]
+    return goal_spec_chat(goal_spec_user(graph, instruction))
+
+
+def goal_spec_chat(user: str) -> list[Message]:
+    """The ``goal_spec`` chat around a user turn (:func:`goal_spec_user`'s text)."""
+    return [{"role": "system", "content": GOAL_SPEC_SYSTEM}, {"role": "user", "content": user}]
 
 
 # Few-shot examples for the ``llm`` parser: (names, instruction, goal text); written for this module,

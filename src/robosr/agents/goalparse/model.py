@@ -14,7 +14,8 @@ from typing import Any, ClassVar
 
 from robosr.agents.goalparse.base import GOAL_PARSERS, GoalParse, GoalParserConfig, RefusalReason, from_goal_text
 from robosr.errors import ConfigError
-from robosr.prompts.goals import goal_spec_messages, scene_colours, scene_kinds, scene_names, scene_roles
+from robosr.prompts import Message
+from robosr.prompts.goals import goal_spec_chat, goal_spec_messages, scene_colours, scene_kinds, scene_names, scene_roles
 from robosr.schema.graph import SceneGraph
 
 SHIPPED_ADAPTER = "pkg:robosr/lm/adapters/goal_smollm2"
@@ -32,20 +33,24 @@ class ModelGoalParser:
 
         self.cfg = cfg
         self.lm = load_lm(cfg.base, cfg.gguf_file, cfg.adapter or shipped_adapter_dir(), cfg.threads, cfg.quantize)
-        self._decoder: Any = None
-        if cfg.constrained:
-            from robosr.lm.constrained import GrammarDecoder
+        from robosr.lm.constrained import GrammarDecoder
 
-            self._decoder = GrammarDecoder(self.lm.tokenizer)
+        self._decoder = GrammarDecoder(self.lm.tokenizer)
+        # every prompt opens with the same system turn and "Names:": its keys and values are computed once
+        a, b = (self._prompt_ids(goal_spec_chat(f"Names: {w}\nInstruction: x\nGoal:")) for w in ("a", "b"))
+        shared = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+        self._prefix = self._decoder.prompt_prefix(self.lm.model, a[:shared]) if shared else None
 
-    def goal_text(self, instruction: str, graph: SceneGraph) -> str:
-        from robosr.lm.constrained import GrammarDecoder, decoding_grammar
-
-        tok = self.lm.tokenizer
-        ids = tok.apply_chat_template(goal_spec_messages(graph, instruction), add_generation_prompt=True,
-                                      tokenize=True)
+    def _prompt_ids(self, chat: list[Message]) -> list[int]:
+        ids = self.lm.tokenizer.apply_chat_template(chat, add_generation_prompt=True, tokenize=True)
         if isinstance(ids, dict) or hasattr(ids, "input_ids"):
             ids = ids["input_ids"]
+        return list(ids)
+
+    def goal_text(self, instruction: str, graph: SceneGraph) -> str:
+        from robosr.lm.constrained import decoding_grammar
+
+        ids = self._prompt_ids(goal_spec_messages(graph, instruction))
         grammar = None
         if self.cfg.constrained:
             names = scene_names(graph)
@@ -53,9 +58,8 @@ class ModelGoalParser:
             movable, targets, openable = scene_roles(graph)
             grammar = decoding_grammar(names, scene_kinds(graph), scene_colours(graph), movable, targets,
                                        openable)
-        decoder = self._decoder or GrammarDecoder(tok)
-        return decoder.generate(self.lm.model, list(ids), grammar, max_new_tokens=self.cfg.max_new_tokens,
-                                eos_ids=self.lm.eos_ids)
+        return self._decoder.generate(self.lm.model, ids, grammar, max_new_tokens=self.cfg.max_new_tokens,
+                                      eos_ids=self.lm.eos_ids, prefix=self._prefix)
 
     def parse(self, instruction: str, graph: SceneGraph) -> GoalParse:
         try:
