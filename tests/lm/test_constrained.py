@@ -14,7 +14,7 @@ from tests.lm.grammar_helpers import accepts, tokenizer
 
 
 def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
-    items = list(samples(12, 7))
+    items = list(samples(60, 7))
     for s in items:
         g = decoding_grammar(list(dict.fromkeys([*scene_names(s.graph), *s.graph.ids])), scene_kinds(s.graph),
                              scene_colours(s.graph), *scene_roles(s.graph))
@@ -23,6 +23,10 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph))
     assert not accepts(g, "purple_cube42 in table")
     assert not accepts(g, "every cube into table")
+    # goal.lark ends keywords at word boundaries; the decoder spells out the spaces, so no run-together words
+    assert accepts(g, "every cube on table") and accepts(g, "any of (every cube on table) or ({} on table)")
+    for glued in ("everycube on table", "every cube ontable", "every cubeon table", "any of(every cube on table)"):
+        assert not accepts(g, glued), glued
     roles = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
     cube = next(n for n in s.graph.ids if "cube" in n or "mug" in n)
     assert accepts(roles, f"{cube} on table")
@@ -46,7 +50,7 @@ def test_decoding_shortcuts_choose_the_same_tokens_as_the_full_model() -> None:
     values, are exact: the same text as full logits over the whole prompt, and in the grammar."""
     from robosr.lm.constrained import GrammarDecoder
 
-    tok, ll = tokenizer()
+    tok, _ = tokenizer()
     model = _tiny_llama(len(tok))
     dec = GrammarDecoder(tok)
     opening = tok.encode("Names: ", add_special_tokens=False)

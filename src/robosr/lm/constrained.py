@@ -6,8 +6,9 @@ TokenizersBackend`` for transformers-5 tokenizers; ``llguidance`` works, is a sm
 torch pin, builds the token mask on the CPU in microseconds and -- decisively -- reads grammars in
 *Lark syntax*, so the decoding grammar is derived from the one ``goal.lark`` the parser uses: its rules
 verbatim, with the open terminals (``NAME``, ``KIND``, ``COLOUR``) narrowed to the names, categories
-and colours of the observed scene and the keywords written as plain strings (llguidance's lexer has no
-look-arounds).  xgrammar and outlines were therefore not needed.
+and colours of the observed scene, the keywords written as plain strings and the spaces spelled out
+(llguidance's lexer has no look-arounds: see :func:`spaced_rules`).  xgrammar and outlines were
+therefore not needed.
 """
 
 from __future__ import annotations
@@ -82,8 +83,7 @@ def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequen
         ln = re.sub(r"^(\s*)\|", r"\1|", ln)
         if ln.strip():
             lines.append(ln)
-    body = "\n".join(lines)
-    body = body.replace("?subject", "subject").replace("?modifier", "modifier").replace("?target", "target")
+    body = spaced_rules("\n".join(lines))
     kind_words = sorted(set(kinds) | {"object"})
     terms = [f"{k}: {json.dumps(v)}" for k, v in _KEYWORDS.items()]
     terms += ['REL: "in" | "on" | "at"', 'STATE: "open" | "closed"',
@@ -91,8 +91,87 @@ def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequen
               'KIND: KWORD ("/" KWORD)*', f"KWORD: {_alts(kind_words)}", f"NAME: {_alts(names)}",
               f"MNAME: {_alts(movable or names)}", f"TNAME: {_alts(targets or names)}",
               f"SNAME: {_alts(openable if openable is not None else names) or json.dumps(names[0])}",
-              '_sep: ";" | _NL', '_NL: "\\n"', '%ignore " "']
+              '_sep: ";" | _NL', '_NL: "\\n"', '_S: " "']
     return body + "\n" + "\n".join(terms) + "\n"
+
+
+# -- canonical spacing -------------------------------------------------------------------------------------------
+# goal.lark ignores spaces and ends its keywords at word boundaries with look-aheads, which llguidance's
+# lexer does not have: with ``%ignore " "`` the decoder could write "everyredcube".  Instead the decoding
+# grammar spells out the one space render_goal writes between two items, none after "(" "{" or before
+# "," ")" "}", and none around line separators; so every decoded text is one goal.lark parses.
+_ITEM = re.compile(r'\s*("(?:[^"\\]|\\.)*"|[A-Za-z_][A-Za-z_0-9]*|[()\[\]|*+?])')
+_OPENS = frozenset({'"("', '"{"', "_sep"})
+_CLOSES = frozenset({'")"', '"}"', '","', "_sep"})
+
+
+def _items(tokens: list[str], i: int, stop: str) -> tuple[list[list[Any]], int]:
+    """Alternatives (lists of items) up to the ``stop`` token; an item is an atom or (open, alts, close)."""
+    alts: list[list[Any]] = [[]]
+    while i < len(tokens) and tokens[i] != stop:
+        t = tokens[i]
+        if t == "|":
+            alts.append([])
+            i += 1
+            continue
+        if t in "([":
+            inner, i = _items(tokens, i + 1, ")" if t == "(" else "]")
+            item: Any = (t, inner, tokens[i])
+        else:
+            item = t
+        i += 1
+        if i < len(tokens) and tokens[i] in ("*", "+", "?"):
+            item = ("(", [[item]], ")" + tokens[i]) if isinstance(item, str) else (item[0], item[1], item[2] + tokens[i])
+            i += 1
+        alts[-1].append(item)
+    return alts, i
+
+
+def _lasts(item: Any, before: frozenset[str | None]) -> frozenset[str | None]:
+    """What the text may end with after ``item`` (``before``: what it may end with before it)."""
+    if isinstance(item, str):
+        return frozenset({item})
+    ends = frozenset().union(*(_ends(alt, before) for alt in item[1]))
+    return ends if item[2] in (")", ")+") else ends | before  # "*", "?" and [...] may be absent
+
+
+def _ends(alt: list[Any], before: frozenset[str | None]) -> frozenset[str | None]:
+    for item in alt:
+        before = _lasts(item, before)
+    return before
+
+
+def _gap(before: frozenset[str | None], right: str) -> bool:
+    gaps = {p is not None and p not in _OPENS and right not in _CLOSES for p in before}
+    if len(gaps) > 1:
+        raise ConfigError(f"goal.lark changed: the decoding grammar cannot tell whether a space goes before {right}")
+    return gaps.pop()
+
+
+def _render(alts: list[list[Any]], before: frozenset[str | None]) -> str:
+    """The alternatives with ``_S`` between items; a group takes the space it needs inside, first."""
+    out = []
+    for alt in alts:
+        parts, prev = [], before
+        for item in alt:
+            if isinstance(item, str):
+                parts += ["_S", item] if _gap(prev, item) else [item]
+            else:
+                parts.append(f"{item[0]} {_render(item[1], prev)} {item[2]}")
+            prev = _lasts(item, prev)
+        out.append(" ".join(parts))
+    return " | ".join(out)
+
+
+def spaced_rules(rules: str) -> str:
+    """Lark rules (``name: ...`` lines, continuation lines indented) with canonical spaces as ``_S``."""
+    out = []
+    for rule in re.split(r"\n(?=\S)", rules.strip()):
+        name, body = rule.split(":", 1)
+        tokens = _ITEM.findall(body)
+        alts, _ = _items(tokens, 0, "")
+        out.append(f"{name.strip().lstrip('?')}: {_render(alts, frozenset({None}))}")
+    return "\n".join(out)
 
 
 class GrammarDecoder:
@@ -281,7 +360,7 @@ class _Stepper:
         self.split = (split and getattr(getattr(model, "config", None), "model_type", "") in _PLAIN_HEAD_MODELS
                       and type(head) is torch.nn.Linear and head.bias is None and hasattr(model, "get_decoder"))
         self.net = model.get_decoder() if self.split else model
-        self.head = head
+        self.head: Any = head
         self.kw = _cache_keyword(self.net)
         self.cache: Any = None
 

@@ -10,12 +10,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from importlib import resources
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from robosr.agents.goalparse.base import GOAL_PARSERS, GoalParse, GoalParserConfig, RefusalReason, from_goal_text
 from robosr.errors import ConfigError
 from robosr.prompts import Message
-from robosr.prompts.goals import goal_spec_chat, goal_spec_messages, scene_colours, scene_kinds, scene_names, scene_roles
+from robosr.prompts.goals import (
+    goal_spec_chat,
+    goal_spec_messages,
+    scene_colours,
+    scene_kinds,
+    scene_names,
+    scene_roles,
+)
 from robosr.schema.graph import SceneGraph
 
 SHIPPED_ADAPTER = "pkg:robosr/lm/adapters/goal_smollm2"
