@@ -1,12 +1,14 @@
 """Per-instruction parse time of the shipped ``model`` goal parser on the CPU (load excluded).
 
-    python benchmarks/bench_goal_parse_speed.py [--threads 1 2] [--repeat 2] [--quantize none int8]
+    python benchmarks/bench_goal_parse_speed.py [--threads 1 2] [--repeat 2] [--quantize none int8] [--ablate]
 
 Parses the bundled sample's nine instructions and nine of their held-out-b paraphrases (generated
 tasks, seed 0) with constrained decoding, after one warm-up parse; prints load time, then mean /
 median / max seconds per parse and answer tokens for each thread count and weight format (float32, or
 int8 Linear weights: ``quantize=int8``), and how many answers differ from float32's.  The issue's target
-is < 1 s.
+is < 1 s.  ``--ablate`` times each parse three ways in turn, on the same machine at the same moment
+(so a shared machine's load falls on all three alike): as shipped, without the prompt opening's cached
+keys and values, and without both that and the allowed-rows-only output head; the answers must agree.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--quantize", nargs="+", default=["none"], choices=["none", "int8"])
+    ap.add_argument("--ablate", action="store_true", help="interleaved timing with the decoding shortcuts off")
     args = ap.parse_args()
     import torch
 
@@ -38,6 +41,9 @@ def main() -> None:
         print(f"[{q}] load (GGUF de-quantise + adapter merge{' + int8' if q != 'none' else ''}): "
               f"{time.perf_counter() - t0:.1f} s")
         parser.parse(*cases[0])  # warm-up: llguidance's tokenizer tables, first kernels
+        if args.ablate:
+            ablate(parser, cases, args.threads, args.repeat, q)
+            continue
         for n in args.threads:
             torch.set_num_threads(n)
             times, toks, texts = [], [], []
@@ -54,6 +60,36 @@ def main() -> None:
             print(f"[{q}] threads {n}: {len(times)} parses, mean {statistics.mean(times):.3f} s, median "
                   f"{statistics.median(times):.3f} s, max {max(times):.3f} s; answer tokens mean "
                   f"{statistics.mean(toks):.1f}; answers differing from the first run: {diff}", flush=True)
+
+
+def ablate(parser, cases, threads, repeat, q):  # type: ignore[no-untyped-def]
+    """Each case parsed as shipped, without the prefix cache, and with neither shortcut, in turn."""
+    import torch
+
+    generate = parser._decoder.generate
+    prefix = parser._prefix
+    ways = {"shipped": {}, "no prefix cache": {"prefix": None},
+            "no prefix cache, full output head": {"prefix": None, "full_head": True}}
+    for n in threads:
+        torch.set_num_threads(n)
+        times: dict[str, list[float]] = {w: [] for w in ways}
+        diff = 0
+        for _ in range(repeat):
+            for ins, g in cases:
+                texts = []
+                for way, kw in ways.items():
+                    def gen(*a, _kw=kw, **k):  # type: ignore[no-untyped-def]
+                        return generate(*a, **{**k, "prefix": prefix, **_kw})
+                    parser._decoder.generate = gen
+                    t1 = time.perf_counter()
+                    texts.append(parser.goal_text(ins, g))
+                    times[way].append(time.perf_counter() - t1)
+                parser._decoder.generate = generate
+                diff += len(set(texts)) > 1
+        for way, ts in times.items():
+            print(f"[{q}] threads {n}, {way}: {len(ts)} parses, mean {statistics.mean(ts):.3f} s, "
+                  f"median {statistics.median(ts):.3f} s, max {max(ts):.3f} s", flush=True)
+        print(f"[{q}] threads {n}: parses whose answers differ between the three: {diff}", flush=True)
 
 
 if __name__ == "__main__":
