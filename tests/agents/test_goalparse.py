@@ -88,3 +88,19 @@ def test_goal_planner_refusal_ends_with_a_reason() -> None:
 
     reply = agent.act(Observation("t", "juggle the teapots", t.graph, 0, "reference"))
     assert "cannot interpret the instruction (unknown_object)" in reply and reply.endswith("Action: END")
+
+
+def test_goal_planner_runs_are_labelled_by_their_parser() -> None:
+    from robosr.agents.base import agent_config
+    from robosr.bench.report import run_label
+
+    def label(**opts: str) -> str:
+        assert agent_config("goal-planner", opts) is not None
+        return run_label({"agent": "goal-planner", "options": opts})
+
+    assert label() == "goal-planner:cascade"
+    assert label(parser="model") == "goal-planner:model"
+    assert label(parser="model", quantize="int8", adapter="runs/goals/sft3/") == "goal-planner:model+adapter:sft3+int8"
+    assert label(llm_model="Qwen/Qwen3-8B") == "goal-planner:cascade+llm:Qwen/Qwen3-8B"
+    assert label(parser="llm", llm_model="m") == "goal-planner:llm:m"
+    assert label(parser="rules", quantize="int8") == "goal-planner:rules"  # rules have no weights

@@ -10,6 +10,7 @@ record stores.  The ``interpreter`` agent is this loop with the rules reader (no
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import PurePath
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from robosr.agents.base import AGENTS, AgentConfig
@@ -78,6 +79,19 @@ class GoalPlannerConfig(AgentConfig):
     llm_model: str = ""
     replan_every_step: bool = True
     max_expansions: int = 200_000
+
+    def label(self) -> str:
+        """The parser, as run tables name the row: ``cascade``, ``cascade+llm:<model>``, ``model+int8``, ...
+        (``goal-planner:cascade`` and ``goal-planner:model`` runs are different rows of ``bench compare``)."""
+        out = self.parser
+        if self.parser in ("cascade", "llm") and self.llm_model:
+            out += f"+llm:{self.llm_model}" if self.parser == "cascade" else f":{self.llm_model}"
+        if self.parser in ("cascade", "model"):
+            if self.adapter:
+                out += f"+adapter:{PurePath(self.adapter).name}"
+            if self.quantize:
+                out += f"+{self.quantize}"
+        return out
 
     def build(self) -> GoalPlannerAgent:
         opts: dict[str, Any] = {}
