@@ -66,10 +66,9 @@ def ablate(parser, cases, threads, repeat, q):  # type: ignore[no-untyped-def]
     """Each case parsed as shipped, without the prefix cache, and with neither shortcut, in turn."""
     import torch
 
-    generate = parser._decoder.generate
-    prefix = parser._prefix
-    ways = {"shipped": {}, "no prefix cache": {"prefix": None},
-            "no prefix cache, full output head": {"prefix": None, "full_head": True}}
+    prefix = parser.prefix
+    ways = {"shipped": (prefix, False), "no prefix cache": (None, False),
+            "no prefix cache, full output head": (None, True)}
     for n in threads:
         torch.set_num_threads(n)
         times: dict[str, list[float]] = {w: [] for w in ways}
@@ -77,15 +76,13 @@ def ablate(parser, cases, threads, repeat, q):  # type: ignore[no-untyped-def]
         for _ in range(repeat):
             for ins, g in cases:
                 texts = []
-                for way, kw in ways.items():
-                    def gen(*a, _kw=kw, **k):  # type: ignore[no-untyped-def]
-                        return generate(*a, **{**k, "prefix": prefix, **_kw})
-                    parser._decoder.generate = gen
+                for way, (cached, full_head) in ways.items():
+                    parser.prefix = cached
                     t1 = time.perf_counter()
-                    texts.append(parser.goal_text(ins, g))
+                    texts.append(parser.goal_text(ins, g, full_head=full_head))
                     times[way].append(time.perf_counter() - t1)
-                parser._decoder.generate = generate
                 diff += len(set(texts)) > 1
+        parser.prefix = prefix
         for way, ts in times.items():
             print(f"[{q}] threads {n}, {way}: {len(ts)} parses, mean {statistics.mean(ts):.3f} s, "
                   f"median {statistics.median(ts):.3f} s, max {max(ts):.3f} s", flush=True)

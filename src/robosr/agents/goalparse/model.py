@@ -42,11 +42,11 @@ class ModelGoalParser:
         self.lm = load_lm(cfg.base, cfg.gguf_file, cfg.adapter or shipped_adapter_dir(), cfg.threads, cfg.quantize)
         from robosr.lm.constrained import GrammarDecoder
 
-        self._decoder = GrammarDecoder(self.lm.tokenizer)
+        self.decoder = GrammarDecoder(self.lm.tokenizer)
         # every prompt opens with the same system turn and "Names:": its keys and values are computed once
         a, b = (self._prompt_ids(goal_spec_chat(f"Names: {w}\nInstruction: x\nGoal:")) for w in ("a", "b"))
         shared = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
-        self._prefix = self._decoder.prompt_prefix(self.lm.model, a[:shared]) if shared else None
+        self.prefix = self.decoder.prompt_prefix(self.lm.model, a[:shared]) if shared else None
 
     def _prompt_ids(self, chat: list[Message]) -> list[int]:
         ids = self.lm.tokenizer.apply_chat_template(chat, add_generation_prompt=True, tokenize=True)
@@ -54,7 +54,10 @@ class ModelGoalParser:
             ids = ids["input_ids"]
         return list(ids)
 
-    def goal_text(self, instruction: str, graph: SceneGraph) -> str:
+    def goal_text(self, instruction: str, graph: SceneGraph, *, full_head: bool = False) -> str:
+        """The decoded goal text; ``full_head`` scores every token, not only those the grammar allows
+        (the same answer, slower: for checking and timing that shortcut).  ``self.prefix = None`` turns
+        off the cached prompt opening likewise."""
         from robosr.lm.constrained import decoding_grammar
 
         ids = self._prompt_ids(goal_spec_messages(graph, instruction))
@@ -65,8 +68,8 @@ class ModelGoalParser:
             movable, targets, openable = scene_roles(graph)
             grammar = decoding_grammar(names, scene_kinds(graph), scene_colours(graph), movable, targets,
                                        openable)
-        return self._decoder.generate(self.lm.model, ids, grammar, max_new_tokens=self.cfg.max_new_tokens,
-                                      eos_ids=self.lm.eos_ids, prefix=self._prefix)
+        return self.decoder.generate(self.lm.model, ids, grammar, max_new_tokens=self.cfg.max_new_tokens,
+                                      eos_ids=self.lm.eos_ids, prefix=self.prefix, full_head=full_head)
 
     def parse(self, instruction: str, graph: SceneGraph) -> GoalParse:
         try:
