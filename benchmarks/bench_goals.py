@@ -27,8 +27,10 @@ from itertools import islice
 
 from robosr.agents.goal_planner import GoalPlannerAgent
 from robosr.agents.goalparse import build_parser
+from robosr.agents.goalparse.base import GOAL_PARSERS
 from robosr.bench.goal_accuracy import goal_accuracy
 from robosr.bench.runner import run_episode
+from robosr.cli.bench import coerce_fields
 from robosr.data.goal_spec import HELD_OUT_FAMILIES
 from robosr.errors import GoalError
 from robosr.planning.search import PlanStatus, plan
@@ -144,9 +146,8 @@ def main() -> None:
         opts: dict[str, object] = {}
         if name == "model":
             opts = {"adapter": args.adapter} if args.adapter else {}
-            for kv in args.model_opt:
-                k, _, v = kv.partition("=")
-                opts[k] = int(v) if v.isdigit() else {"true": True, "false": False}.get(v, v)
+            opts |= coerce_fields(GOAL_PARSERS.get("model"), args.model_opt, owner="goal parser 'model'",
+                                  what="model parser", flag="--model-opt")
         timed = _Timed(build_parser(name, **opts))
         for seed in args.seeds:
             tasks = generate_tasks(args.per_cell, seed)

@@ -84,6 +84,15 @@ def test_coerce_options_uses_the_config_field_types() -> None:
         coerce_options("planner", ["max_expansions"])
     with pytest.raises(ConfigError, match="no option 'speed'"):
         coerce_options("planner", ["speed=3"])
+    from robosr.agents.goalparse.base import GOAL_PARSERS
+    from robosr.cli.bench import coerce_fields
+
+    model = GOAL_PARSERS.get("model")
+    assert coerce_fields(model, ["threads=1", "constrained=false", "quantize=int8"], owner="goal parser 'model'",
+                         what="model parser", flag="--model-opt") == {"threads": 1, "constrained": False,
+                                                                      "quantize": "int8"}
+    with pytest.raises(ConfigError, match="--model-opt expects key=value"):
+        coerce_fields(model, ["threads"], owner="goal parser 'model'", what="model parser", flag="--model-opt")
 
 
 def test_default_run_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -23,9 +23,15 @@ def register(app: typer.Typer) -> None:
 def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
     """``key=value`` strings -> typed options of the agent's config dataclass."""
     from robosr.agents.base import agent_class
+
+    return coerce_fields(agent_class(agent), pairs, owner=f"agent {agent!r}", what="agent", flag="--agent-option")
+
+
+def coerce_fields(cls: type, pairs: list[str], *, owner: str, what: str, flag: str) -> dict[str, Any]:
+    """``key=value`` strings -> values typed by the fields of the config dataclass ``cls`` (an agent's,
+    a goal parser's); errors name the ``owner`` (``agent 'llm'``), the kind of option and the ``flag``."""
     from robosr.errors import ConfigError
 
-    cls = agent_class(agent)
     # annotations are strings under 'from __future__ import annotations', types otherwise (plug-ins)
     fields = {f.name: f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
               for f in dataclasses.fields(cls)}
@@ -34,9 +40,9 @@ def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
         key, sep, raw = pair.partition("=")
         key = key.strip().replace("-", "_")
         if not sep or not key:
-            raise ConfigError(f"--agent-option expects key=value, got {pair!r}")
+            raise ConfigError(f"{flag} expects key=value, got {pair!r}")
         if key not in fields:
-            raise ConfigError(f"agent {agent!r} has no option {key!r}; options: {sorted(fields)}")
+            raise ConfigError(f"{owner} has no option {key!r}; options: {sorted(fields)}")
         kind = fields[key]
         value = raw.strip()
         try:
@@ -53,7 +59,7 @@ def coerce_options(agent: str, pairs: list[str]) -> dict[str, Any]:
             else:
                 out[key] = raw
         except ValueError:
-            raise ConfigError(f"agent option {key}={raw!r}: expected {kind}") from None
+            raise ConfigError(f"{what} option {key}={raw!r}: expected {kind}") from None
     return out
 
 

@@ -319,14 +319,23 @@ class GrammarLogitsProcessor:
             return scores
         for i in live:
             self._lt.fill_next_token_bitmask(self.matchers[i], self._bitmask, i)
-        width = min(scores.shape[-1], self._vocab)
         idx = torch.tensor(live, dtype=torch.long, device=scores.device)
-        sub = scores[idx, :width]  # a copy: masked, then written back
-        self._lt.apply_token_bitmask_inplace(sub, self._bitmask[live].to(scores.device))
-        scores[idx, :width] = sub
-        if scores.shape[-1] > width:
-            scores[idx, width:] = float("-inf")
+        sub = scores[idx]  # a copy: masked, then written back
+        _mask_disallowed(sub, self._bitmask[live].to(scores.device), self._vocab)
+        scores[idx] = sub
         return scores
+
+
+def _mask_disallowed(logits: Any, bitmask: Any, vocab: int) -> None:
+    """Set, in place, the logits of the tokens each bitmask row forbids to -inf; so too every logit
+    past the tokenizer's ``vocab`` (a model's embedding may be padded beyond it)."""
+    import llguidance.torch as lt
+
+    width = min(logits.shape[-1], vocab)
+    view = logits[:, :width]
+    lt.apply_token_bitmask_inplace(view, bitmask)
+    if logits.shape[-1] > width:
+        logits[:, width:] = float("-inf")
 
 
 @dataclass(frozen=True)
@@ -384,13 +393,8 @@ class _Stepper:
         import torch
 
         if not self.split:  # every logit, the forbidden ones masked to -inf
-            import llguidance.torch as lt
-
             logits = state.float()
-            width = min(logits.shape[-1], vocab)
-            view = logits[:, :width]
-            lt.apply_token_bitmask_inplace(view, bits.unsqueeze(0))
-            logits[:, width:] = float("-inf")
+            _mask_disallowed(logits, bits.unsqueeze(0), vocab)
             return int(torch.argmax(logits, dim=-1))
         allowed = torch.nonzero(((bits.unsqueeze(-1) >> _bit_shifts()) & 1).flatten()).flatten()
         allowed = allowed[allowed < min(self.head.weight.shape[0], vocab)]
