@@ -15,6 +15,8 @@ Suites:
 For benchmark tasks TP is the official Task Progress of a ``goal-planner`` episode (reference mode);
 for goal_spec rows it is the progress of the sample's goal after executing the A* plan of the parsed
 goal.  GA = goal accuracy (:func:`robosr.bench.goal_accuracy.goal_accuracy`); ms = mean parse time.
+goal_spec suites also print GA per sentence construction and recorded feature (ordinal drawer,
+relative clause, "ones" anaphora), so a held-out construction can be read on its own.
 """
 
 from __future__ import annotations
@@ -86,6 +88,7 @@ def bench_tasks(label, tasks, instructions, timed, seed):  # type: ignore[no-unt
 
 def bench_spec(label, rows, timed):  # type: ignore[no-untyped-def]
     cells: dict[str, list[tuple[float, bool]]] = defaultdict(list)
+    by_construction: dict[str, list[bool]] = defaultdict(list)
     answered: list[bool] = []
     for r in sorted(rows, key=lambda r: r["family"]):
         graph = graph_loads(r["scene_graph"])
@@ -103,9 +106,15 @@ def bench_spec(label, rows, timed):  # type: ignore[no-untyped-def]
                 for a in res.actions:
                     s = world.apply(s, a).state
                 tp = ground(ref, world, graph).evaluate(s).progress
-        cells[r["family"]].append((tp, goal_accuracy(gp.goal, ref, graph).correct))
+        ga = goal_accuracy(gp.goal, ref, graph).correct
+        cells[r["family"]].append((tp, ga))
+        meta = json.loads(r["meta"])
+        for c in {meta["construction"], *meta["features"]}:
+            by_construction[c].append(ga)
         answered.append(gp.ok)
     _row(label, timed.name, cells, timed, answered)
+    print(f"{'':24s} {timed.name:8s} GA by construction/feature: " + "  ".join(
+        f"{c} {sum(v) / len(v):.2f} ({len(v)})" for c, v in sorted(by_construction.items())), flush=True)
 
 
 def _reachable(row: dict) -> bool:

@@ -35,8 +35,12 @@ def test_held_out_constructions_and_families_only_in_test() -> None:
     train = [r for r in rs if r["split"] == "train"]
     assert train and all(r["heldout"] == "none" for r in train)
     assert {r["heldout"] for r in rs} == {"none", "construction", "family"}
-    assert not any(w in r["instruction"].lower() for r in train for w in ("from the bottom", "from the top",
-                                                                            " that are ", " which are "))
+    train_held = [json.loads(r["meta"]) for r in train]
+    assert not any({m["construction"], *m["features"]} & set(HELD_OUT_CONSTRUCTIONS) for m in train_held)
+    # the issue asks training to cover passives, relative clauses and ordinal drawer references
+    covered = {m["construction"] for m in train_held} | {f for m in train_held for f in m["features"]}
+    assert {"passive", "relative_clause", "ordinal_position"} <= covered
+    assert not any(w in r["instruction"].lower() for r in train for w in ("should contain", "it's the", "once you have"))
 
 
 def test_many_constructions_families_and_renamed_scenes() -> None:

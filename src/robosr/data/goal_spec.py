@@ -5,7 +5,7 @@ optionally with renamed furniture (``dresser/drawer_low``, ``red_tray``) so name
 benchmark's.  A *frame* (goal family) picks objects and targets on the scene and builds the goal;
 :mod:`robosr.data.instructions` words it.  The answer is the compact goal text on that scene.
 
-Split: a sample whose construction (or a feature such as an ordinal drawer reference) is in
+Split: a sample whose construction (or one of its recorded features) is in
 :data:`~robosr.data.instructions.HELD_OUT_CONSTRUCTIONS` goes to ``test`` with
 ``heldout = "construction"``; one goal family (:data:`HELD_OUT_FAMILIES`) goes to ``test`` with
 ``heldout = "family"``; the rest is split by scene (``heldout = "none"``).

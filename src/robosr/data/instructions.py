@@ -9,7 +9,12 @@ noise (casing, punctuation, filler words, small typos).  Every choice is recorde
 its construction and a split can hold constructions out.
 
 ``HELD_OUT_CONSTRUCTIONS`` never appear in training data (their samples go to ``test`` with
-``heldout = "construction"``) and nothing in the rule parser is written for them.
+``heldout = "construction"``) and nothing in the rule parser is written for them.  They are chosen
+to test structure the training data never shows, not vocabulary: the container as the subject
+("the blue box should contain the red cubes", "load the tray with ..."), clefts ("it's the red cubes
+that go in ..."), and a subordinate clause that names the objects before a pronoun ("once you have
+the red cubes, drop them in ...").  Passive voice, relative clauses and ordinal drawer references
+are trained on (the issue asks training to cover them).
 """
 
 from __future__ import annotations
@@ -20,8 +25,8 @@ from dataclasses import dataclass
 
 from robosr.schema.graph import SceneGraph
 
-# held out for evaluation only: passive voice, relative clauses, ordinal drawer references
-HELD_OUT_CONSTRUCTIONS = ("passive", "relative_clause", "ordinal_position")
+# held out for evaluation only (see the module docstring)
+HELD_OUT_CONSTRUCTIONS = ("container_subject", "cleft", "subordinate_clause")
 
 KIND_WORDS = {"cube": ("cube", "block"), "mug": ("mug", "cup"), "book": ("book",), "item": ("item", "thing")}
 PLURAL = {"cube": "cubes", "block": "blocks", "mug": "mugs", "cup": "cups", "book": "books", "item": "items",
@@ -196,12 +201,25 @@ def construct(construction: str, objs: Phrase, dest: str, prep: str, rng: random
         past = PUT_PAST[v]
         return rng.choice((f"{o} {be} to be {past} {prep} {d}", f"have {o} {past} {prep} {d}",
                            f"{o} should be {past} {prep} {d}", f"{o} {be} to get {past} {prep} {d}"))
+    # -- held out (HELD_OUT_CONSTRUCTIONS): only ever in test rows --
+    if construction == "container_subject":
+        holds = rng.choice(("contain", "hold", "have", "end up holding", "end up with"))
+        return rng.choice((f"{d} should {holds} {o}", f"i want {d} to {holds} {o}", f"let {d} {holds} {o}",
+                           f"make {d} {holds} {o}", f"load {d} with {o}", f"{d} needs to {holds} {o}"))
+    if construction == "cleft":
+        go = rng.choice(("go", "belong", "should go")) if objs.plural else rng.choice(("goes", "belongs", "should go"))
+        return rng.choice((f"it's {o} that {go} {prep} {d}", f"it is {o} that i want {prep} {d}",
+                           f"what i want {prep} {d} is {o}", f"it's {o} that you should {v} {prep} {d}"))
+    if construction == "subordinate_clause":
+        return rng.choice((f"once you have {o}, {v} {them} {prep} {d}", f"after grabbing {o}, {v} {them} {prep} {d}",
+                           f"when you've picked up {o}, {v} {them} {prep} {d}",
+                           f"as soon as you are holding {o}, {v} {them} {prep} {d}"))
     raise ValueError(f"unknown construction {construction!r}")
 
 
 MOVE_CONSTRUCTIONS = ("imperative", "modal_request", "declarative_want", "declarative_should", "question",
                       "pronoun_reference", "fronted_destination", "passive", "goal_statement", "polite_indirect",
-                      "purpose_clause")
+                      "purpose_clause", "container_subject", "cleft", "subordinate_clause")
 
 
 def distinct_phrase(rng: random.Random, drawers: bool) -> str:
