@@ -11,9 +11,10 @@ its construction and a split can hold constructions out.
 ``HELD_OUT_CONSTRUCTIONS`` never appear in training data (their samples go to ``test`` with
 ``heldout = "construction"``) and nothing in the rule parser is written for them.  They are chosen
 to test structure the training data never shows, not vocabulary: the container as the subject
-("the blue box should contain the red cubes", "load the tray with ..."), clefts ("it's the red cubes
-that go in ..."), and a subordinate clause that names the objects before a pronoun ("once you have
-the red cubes, drop them in ...").  Passive voice, relative clauses and ordinal drawer references
+("the blue box should contain the red cubes", "let the tray hold ..."; not "fill the tray with
+...", which the rule parser has always read), clefts ("it's the red cubes that go in ..."), and a
+subordinate clause that names the objects before a pronoun ("once you have the red cubes, drop them
+in ...").  Passive voice, relative clauses and ordinal drawer references
 are trained on (the issue asks training to cover them).
 """
 
@@ -205,7 +206,7 @@ def construct(construction: str, objs: Phrase, dest: str, prep: str, rng: random
     if construction == "container_subject":
         holds = rng.choice(("contain", "hold", "have", "end up holding", "end up with"))
         return rng.choice((f"{d} should {holds} {o}", f"i want {d} to {holds} {o}", f"let {d} {holds} {o}",
-                           f"make {d} {holds} {o}", f"load {d} with {o}", f"{d} needs to {holds} {o}"))
+                           f"make {d} {holds} {o}", f"{d} is to {holds} {o}", f"{d} needs to {holds} {o}"))
     if construction == "cleft":
         go = rng.choice(("go", "belong", "should go")) if objs.plural else rng.choice(("goes", "belongs", "should go"))
         return rng.choice((f"it's {o} that {go} {prep} {d}", f"it is {o} that i want {prep} {d}",
