@@ -3,6 +3,7 @@
     python benchmarks/bench_goals.py [--parsers rules model cascade] [--per-cell 2] [--seeds 0]
                                      [--spec-samples 40] [--adapter DIR] [--data runs/goals/data]
                                      [--model-opt quantize=int8] [--suites ...]
+                                     [--show-failures N]
 
 Suites:
   * ``original``     the bundled GSR sample and generated tasks with their own instructions;
@@ -11,7 +12,9 @@ Suites:
   * ``in-construction`` / ``held-out-construction`` / ``held-out-family``: goal_spec ``test`` rows
                      (``heldout`` = none / construction / family), scenes never trained on; rows whose
                      own goal no plan reaches (over a box's capacity) are skipped, and so are held-out
-                     constructions of the held-out family (held out twice, they measure neither).
+                     constructions of the held-out family (held out twice, they measure neither);
+  * ``in-structures``  (opt-in) in-construction rows that are passive or carry a relative clause or an
+                     ordinal drawer reference: the structures the first three training stages held out.
 For benchmark tasks TP is the official Task Progress of a ``goal-planner`` episode (reference mode);
 for goal_spec rows it is the progress of the sample's goal after executing the A* plan of the parsed
 goal.  GA = goal accuracy (:func:`robosr.bench.goal_accuracy.goal_accuracy`); ms = mean parse time.
@@ -40,7 +43,9 @@ from robosr.schema.jsonio import loads as graph_loads
 from robosr.tasks.generate import generate_tasks
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 from robosr.tasks.paraphrase import paraphrase
+from robosr.world.goal_ground import compact_goal
 from robosr.world.goal_io import goal_from_json
+from robosr.world.goal_text import render_goal
 from robosr.world.goals import ground
 from robosr.world.model import World
 
@@ -86,7 +91,7 @@ def bench_tasks(label, tasks, instructions, timed, seed):  # type: ignore[no-unt
     _row(label, timed.name, cells, timed, answered)
 
 
-def bench_spec(label, rows, timed):  # type: ignore[no-untyped-def]
+def bench_spec(label, rows, timed, show_failures=0):  # type: ignore[no-untyped-def]
     cells: dict[str, list[tuple[float, bool]]] = defaultdict(list)
     by_construction: dict[str, list[bool]] = defaultdict(list)
     answered: list[bool] = []
@@ -107,6 +112,12 @@ def bench_spec(label, rows, timed):  # type: ignore[no-untyped-def]
                     s = world.apply(s, a).state
                 tp = ground(ref, world, graph).evaluate(s).progress
         ga = goal_accuracy(gp.goal, ref, graph).correct
+        if not ga and show_failures > 0:
+            show_failures -= 1
+            said = (render_goal(compact_goal(gp.goal, graph)) if gp.goal is not None
+                    else f"refused: {gp.reason.value if gp.reason else '?'}")
+            print(f"  miss [{json.loads(r['meta'])['construction']}] {r['instruction']!r}\n"
+                  f"       expected {r['reference']!r}\n       parsed   {said!r}", flush=True)
         cells[r["family"]].append((tp, ga))
         meta = json.loads(r["meta"])
         for c in {meta["construction"], *meta["features"]}:
@@ -115,6 +126,11 @@ def bench_spec(label, rows, timed):  # type: ignore[no-untyped-def]
     _row(label, timed.name, cells, timed, answered)
     print(f"{'':24s} {timed.name:8s} GA by construction/feature: " + "  ".join(
         f"{c} {sum(v) / len(v):.2f} ({len(v)})" for c, v in sorted(by_construction.items())), flush=True)
+
+
+def _structured(row: dict) -> bool:
+    meta = json.loads(row["meta"])
+    return meta["construction"] == "passive" or bool({"relative_clause", "ordinal_position"} & set(meta["features"]))
 
 
 def _reachable(row: dict) -> bool:
@@ -135,6 +151,8 @@ def main() -> None:
     ap.add_argument("--adapter", default="", help="model parser adapter (default: the shipped one)")
     ap.add_argument("--model-opt", action="append", default=[], metavar="KEY=VALUE",
                     help="another model parser option, e.g. quantize=int8 or threads=1 (model parser only)")
+    ap.add_argument("--show-failures", type=int, default=0, metavar="N",
+                    help="print the first N goal_spec rows per suite whose parsed goal is wrong")
     ap.add_argument("--suites", nargs="+", default=["original", "held-out-b", "in-construction",
                                                      "held-out-construction", "held-out-family"])
     args = ap.parse_args()
@@ -150,6 +168,9 @@ def main() -> None:
             spec[suite] = list(islice((r for r in test if r["heldout"] == kind
                                        and not (kind == "construction" and r["family"] in HELD_OUT_FAMILIES)
                                        and _reachable(r)), args.spec_samples))
+        # the structures stages 1-3 held out and stage 4 trains on (passive, relative clause, ordinal drawer)
+        spec["in-structures"] = list(islice((r for r in test if r["heldout"] == "none" and _structured(r)
+                                             and _reachable(r)), args.spec_samples))
     print("cells: TP/GA per cell (GCG/SAS/SOD x level for tasks; goal family for goal_spec rows)")
     for name in args.parsers:
         opts: dict[str, object] = {}
@@ -169,7 +190,7 @@ def main() -> None:
                             timed, seed)
         for suite, rows in spec.items():
             if suite in args.suites and rows:
-                bench_spec(suite, rows, timed)
+                bench_spec(suite, rows, timed, args.show_failures)
 
 
 if __name__ == "__main__":
