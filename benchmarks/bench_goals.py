@@ -112,14 +112,14 @@ def bench_spec(label, rows, timed, show_failures=0):  # type: ignore[no-untyped-
                     s = world.apply(s, a).state
                 tp = ground(ref, world, graph).evaluate(s).progress
         ga = goal_accuracy(gp.goal, ref, graph).correct
+        meta = json.loads(r["meta"])
         if not ga and show_failures > 0:
             show_failures -= 1
             said = (render_goal(compact_goal(gp.goal, graph)) if gp.goal is not None
                     else f"refused: {gp.reason.value if gp.reason else '?'}")
-            print(f"  miss [{json.loads(r['meta'])['construction']}] {r['instruction']!r}\n"
+            print(f"  miss [{meta['construction']}] {r['instruction']!r}\n"
                   f"       expected {r['reference']!r}\n       parsed   {said!r}", flush=True)
         cells[r["family"]].append((tp, ga))
-        meta = json.loads(r["meta"])
         for c in {meta["construction"], *meta["features"]}:
             by_construction[c].append(ga)
         answered.append(gp.ok)
@@ -157,20 +157,21 @@ def main() -> None:
                                                      "held-out-construction", "held-out-family"])
     args = ap.parse_args()
     spec: dict[str, list[dict]] = {}
-    if any(s.startswith(("in-", "held-out-c", "held-out-f")) for s in args.suites):
+    # which goal_spec test rows each suite takes; a held-out construction on a held-out family is held
+    # out twice and measures neither, so it is left out
+    kinds = {"in-construction": lambda r: r["heldout"] == "none",
+             "held-out-construction": lambda r: r["heldout"] == "construction"
+             and r["family"] not in HELD_OUT_FAMILIES,
+             "held-out-family": lambda r: r["heldout"] == "family",
+             # the structures stages 1-3 held out and stage 4 trains on
+             "in-structures": lambda r: r["heldout"] == "none" and _structured(r)}
+    if any(s in kinds for s in args.suites):
         import pyarrow.parquet as pq
 
         test = [r for r in pq.read_table(args.data).to_pylist() if r["split"] == "test"]
-        for kind, suite in (("none", "in-construction"), ("construction", "held-out-construction"),
-                            ("family", "held-out-family")):
-            # a held-out construction on a held-out family is held out twice and measures neither: left out
-            # lazily: A* checks reachability only until the suite is full, not on every test row
-            spec[suite] = list(islice((r for r in test if r["heldout"] == kind
-                                       and not (kind == "construction" and r["family"] in HELD_OUT_FAMILIES)
-                                       and _reachable(r)), args.spec_samples))
-        # the structures stages 1-3 held out and stage 4 trains on (passive, relative clause, ordinal drawer)
-        spec["in-structures"] = list(islice((r for r in test if r["heldout"] == "none" and _structured(r)
-                                             and _reachable(r)), args.spec_samples))
+        for suite, takes in kinds.items():
+            if suite in args.suites:  # lazily: A* checks reachability only until the suite is full
+                spec[suite] = list(islice((r for r in test if takes(r) and _reachable(r)), args.spec_samples))
     print("cells: TP/GA per cell (GCG/SAS/SOD x level for tasks; goal family for goal_spec rows)")
     for name in args.parsers:
         opts: dict[str, object] = {}

@@ -14,8 +14,8 @@ to test structure the training data never shows, not vocabulary: the container a
 ("the blue box should contain the red cubes", "let the tray hold ..."; not "fill the tray with
 ...", which the rule parser has always read), clefts ("it's the red cubes that go in ..."), and a
 subordinate clause that names the objects before a pronoun ("once you have the red cubes, drop them
-in ...").  Passive voice, relative clauses and ordinal drawer references
-are trained on (the issue asks training to cover them).
+in ...").  Passive voice, relative clauses and ordinal drawer references are trained on (the issue
+asks training to cover them).
 """
 
 from __future__ import annotations
