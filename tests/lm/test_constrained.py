@@ -24,6 +24,8 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     assert not accepts(g, "purple_cube42 in table")
     assert not accepts(g, "every cube into table")
     # goal.lark ends keywords at word boundaries; the decoder spells out the spaces, so no run-together words
+    colour = scene_colours(s.graph)[0]
+    assert accepts(g, f"every cube except {colour} on table") and not accepts(g, "every cube except mauve on table")
     assert accepts(g, "every cube on table") and accepts(g, "any of (every cube on table) or ({} on table)")
     for glued in ("everycube on table", "every cube ontable", "every cubeon table", "any of(every cube on table)"):
         assert not accepts(g, glued), glued

@@ -32,7 +32,8 @@ selectors = st.one_of(
     st.builds(Selector, categories=st.lists(KINDS, max_size=2, unique=True).map(tuple),
               colour=st.none() | COLOURS, family=st.none() | st.sampled_from(["red_mug", "blue_cube"]),
               located=st.none() | st.tuples(RELS, NAMES), exclude=name_lists,
-              exclude_categories=st.lists(KINDS, max_size=2, unique=True).map(tuple)),
+              exclude_categories=st.lists(KINDS, max_size=2, unique=True).map(tuple),
+              exclude_colours=st.lists(COLOURS, max_size=2, unique=True).map(tuple)),
 )
 subjects = st.one_of(NAMES, selectors)
 targets = st.one_of(NAMES, st.lists(NAMES, min_size=1, max_size=3, unique=True).map(tuple))
@@ -84,6 +85,23 @@ def test_only_expands_to_nothing_else_in_the_targets() -> None:
     assert len(g.conditions) == 3
     assert isinstance(g.conditions[1], NotLocated) and g.conditions[1].target == "d1"
     assert render_goal(g) == "each of milk, popcorn in distinct {d1, d2} only"
+
+
+def test_except_colour_keeps_the_other_colours_and_the_multi_coloured() -> None:
+    t = next(t for t in generate_tasks(2, 3) if len({n.colours for n in t.graph.nodes if n.category == "cube"}) > 2)
+    g = parse_goal_text("every cube except yellow in red_box")
+    sel = g.conditions[0].subject  # type: ignore[union-attr]
+    assert isinstance(sel, Selector) and sel.exclude_colours == ("yellow",)
+    cubes = [n for n in t.graph.nodes if n.category == "cube" and n.affordances.movable]
+    assert set(sel.resolve(t.graph)) == {n.id for n in cubes if n.colours != ("yellow",)}
+    assert render_goal(g) == "every cube except yellow in red_box"
+    # compaction writes a complement with one colour left out as the exclusion, not as a name list
+    for c in sorted({n.colours[0] for n in cubes if len(n.colours) == 1}):
+        rest = tuple(n.id for n in cubes if n.colours != (c,))
+        if len({n.colours for n in cubes if n.id in rest}) < 2:
+            continue  # one colour left: "every red cube" is shorter
+        text = render_goal(compact_goal(Goal((Located(Selector(names=rest), "in", "red_box"),)), t.graph))
+        assert text == f"every cube except {c} in red_box"
 
 
 def _tasks():  # type: ignore[no-untyped-def]

@@ -28,7 +28,7 @@ from robosr.tasks.generate import generate_tasks
 from robosr.world.goal_ground import compact_goal
 from robosr.world.goal_io import goal_dumps
 from robosr.world.goal_text import only_conditions, render_goal
-from robosr.world.goals import Assignment, Condition, Goal, HasState, Located, Selector
+from robosr.world.goals import Assignment, Condition, Goal, HasState, Located, Selector, Subject
 
 TASK_TYPE = "goal_spec"
 HELD_OUT_FAMILIES = ("move_and_close",)
@@ -148,7 +148,11 @@ def _move(g: SceneGraph, rng: random.Random, family: str) -> _Frame | None:
     if not objs or not targets:
         return None
     t = rng.choice(targets)
-    goal = Goal((Located(Selector(names=tuple(objs)) if len(objs) > 1 else objs[0], "in", t),))
+    if spec[0] == "but":  # the answer mirrors the instruction: "every cube except yellow", not the complement's names
+        subject: Subject = Selector(categories=(spec[2],), exclude_colours=(spec[1],))
+    else:
+        subject = Selector(names=tuple(objs)) if len(objs) > 1 else objs[0]
+    goal = Goal((Located(subject, "in", t),))
     return _Frame(goal, spec, tuple(objs), t)
 
 

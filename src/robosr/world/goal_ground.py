@@ -117,6 +117,8 @@ def _lift(graph: SceneGraph, names: tuple[str, ...]) -> Subject:
     if len(cats) <= 2:
         cands.append(Selector(categories=tuple(cats)))
         cands += [Selector(categories=tuple(cats), colour=c) for c in colours]
+        others = sorted({c for n in movable if n.category in cats and n.id not in want for c in n.colours})
+        cands += [Selector(categories=tuple(cats), exclude_colours=(c,)) for c in others]
     for s in cands:
         if set(s.resolve(graph)) == want:
             return s
@@ -132,8 +134,7 @@ def compact_goal(goal: Goal, graph: SceneGraph) -> Goal:
     def subject(s: Subject, lift: bool = True) -> Subject:
         if isinstance(s, str):
             return _short(graph, s)
-        plain = not (s.categories or s.colour or s.family or s.located or s.exclude or s.exclude_categories)
-        if plain and s.names:
+        if not s.filtered and s.names:
             return _lift(graph, s.names) if lift else Selector(names=tuple(_short(graph, n) for n in s.names))
         return replace(s, exclude=tuple(_short(graph, n) for n in s.exclude),
                        located=(s.located[0], _short(graph, s.located[1])) if s.located else None)
@@ -157,7 +158,7 @@ def _members(a: Assignment) -> tuple[str, ...] | None:
     for g in a.groups:
         if isinstance(g, str):
             out.append(g)
-        elif g.names is not None and not (g.categories or g.colour or g.family or g.located or g.exclude):
+        elif g.names is not None and not g.filtered:
             out += g.names
         else:
             return None

@@ -29,6 +29,8 @@ def _selector_to_json(s: Selector) -> dict[str, Any]:
         out["exclude"] = list(s.exclude)
     if s.exclude_categories:
         out["exclude_categories"] = list(s.exclude_categories)
+    if s.exclude_colours:
+        out["exclude_colours"] = list(s.exclude_colours)
     return {"select": out}
 
 
@@ -76,7 +78,8 @@ def _subject_from_json(v: Any, path: str) -> Subject:
         return v
     d = _check_keys(v, path, {"select"})
     s = _check_keys(d["select"], f"{path}.select", set(),
-                    {"categories", "colour", "family", "names", "located", "exclude", "exclude_categories"})
+                    {"categories", "colour", "family", "names", "located", "exclude", "exclude_categories",
+                     "exclude_colours"})
     located = None
     if "located" in s:
         loc = _strs(s["located"], f"{path}.select.located")
@@ -91,6 +94,7 @@ def _subject_from_json(v: Any, path: str) -> Subject:
         located=located,
         exclude=_strs(s.get("exclude", []), f"{path}.select.exclude"),
         exclude_categories=_strs(s.get("exclude_categories", []), f"{path}.select.exclude_categories"),
+        exclude_colours=_strs(s.get("exclude_colours", []), f"{path}.select.exclude_colours"),
     )
 
 

@@ -180,6 +180,8 @@ def _subject(node: Any) -> Subject:
             if sel.located is not None:
                 raise GoalError(f"selector {sel.describe()!r} has two 'initially' locations")
             sel = replace(sel, located=(str(m.children[0]), str(m.children[1])))
+        elif m.data == "except_colour":
+            sel = replace(sel, exclude_colours=sel.exclude_colours + (str(m.children[0]),))
         elif m.data == "except_kind":
             sel = replace(sel, exclude_categories=sel.exclude_categories + tuple(str(m.children[0]).split("/")))
         else:
@@ -236,7 +238,7 @@ def only_conditions(a: Assignment) -> list[Condition]:
 def _subject_names(s: Subject) -> tuple[str, ...]:
     if isinstance(s, str):
         return (s,)
-    if s.names is None or s.categories or s.colour or s.family or s.located or s.exclude or s.exclude_categories:
+    if s.names is None or s.filtered:
         raise GoalError(f"'only' needs groups of named objects, not {s.describe()!r}")
     return s.names
 
@@ -249,8 +251,7 @@ def _nameset(names: Sequence[str]) -> str:
 def _render_subject(s: Subject) -> str:
     if isinstance(s, str):
         return s
-    plain = not (s.categories or s.colour or s.family or s.located or s.exclude or s.exclude_categories)
-    if plain and s.names is not None:
+    if not s.filtered and s.names is not None:
         return _nameset(s.names)
     if s.names is not None:
         raise GoalError(f"selector {s!r} combines names with other filters; the goal text cannot write it")
@@ -262,6 +263,8 @@ def _render_subject(s: Subject) -> str:
         parts.append(f"of family {s.family}")
     if s.located is not None:
         parts.append(f"initially {s.located[0]} {s.located[1]}")
+    for c in s.exclude_colours:
+        parts.append(f"except {c}")
     if s.exclude:
         parts.append(f"except {_nameset(s.exclude)}")
     if s.exclude_categories:

@@ -39,6 +39,13 @@ class Selector:
     located: tuple[str, str] | None = None  # (relation, target) in the initial scene
     exclude: tuple[str, ...] = ()
     exclude_categories: tuple[str, ...] = ()
+    exclude_colours: tuple[str, ...] = ()  # single-coloured objects of these colours ("the cubes except the yellow ones")
+
+    @property
+    def filtered(self) -> bool:
+        """Whether anything but ``names`` narrows the selection (a bare name list is not filtered)."""
+        return bool(self.categories or self.colour or self.family or self.located or self.exclude
+                    or self.exclude_categories or self.exclude_colours)
 
     def matches(self, graph: SceneGraph, node_id: str) -> bool:
         node = graph.node(node_id)
@@ -49,6 +56,8 @@ class Selector:
         if self.categories and node.category not in self.categories:
             return False
         if node.category in self.exclude_categories:
+            return False
+        if self.exclude_colours and len(node.colours) == 1 and node.colours[0] in self.exclude_colours:
             return False
         if self.colour is not None and node.colours != (self.colour,):
             return False
@@ -78,6 +87,8 @@ class Selector:
         parts.append("/".join(self.categories) if self.categories else ("" if self.family else "object"))
         if self.located:
             parts.append(f"initially {self.located[0]} {self.located[1]}")
+        for c in self.exclude_colours:
+            parts.append(f"except {c}")
         if self.exclude:
             parts.append(f"except {', '.join(self.exclude)}")
         return " ".join(p for p in parts if p)
