@@ -78,7 +78,13 @@ def _row(label: str, parser: str, cells: dict[str, list[tuple[float, bool]]], ti
           + "  ".join(parts), flush=True)
 
 
-def bench_tasks(label, tasks, instructions, timed, seed):  # type: ignore[no-untyped-def]
+def _miss(tag: str, instruction: str, expected: str, gp, graph) -> None:  # type: ignore[no-untyped-def]
+    said = (render_goal(compact_goal(gp.goal, graph)) if gp is not None and gp.goal is not None
+            else f"refused: {gp.reason.value if gp is not None and gp.reason else '?'}")
+    print(f"  miss [{tag}] {instruction!r}\n       expected {expected!r}\n       parsed   {said!r}", flush=True)
+
+
+def bench_tasks(label, tasks, instructions, timed, seed, show_failures=0):  # type: ignore[no-untyped-def]
     cells: dict[str, list[tuple[float, bool]]] = defaultdict(list)
     answered: list[bool] = []
     for t in sorted(tasks, key=lambda t: t.cell):
@@ -86,6 +92,10 @@ def bench_tasks(label, tasks, instructions, timed, seed):  # type: ignore[no-unt
         rec = run_episode(t, agent, mode="reference", seed=seed, instruction=instructions.get(t.number))
         gp = agent.goal_parse
         ga = goal_accuracy(gp.goal if gp else None, t.goal, t.graph).correct
+        if not ga and show_failures > 0:
+            show_failures -= 1
+            _miss(t.cell, instructions.get(t.number) or t.instruction, render_goal(compact_goal(t.goal, t.graph)),
+                  gp, t.graph)
         cells[t.cell].append((rec.official_progress, ga))
         answered.append(gp is not None and gp.ok)
     _row(label, timed.name, cells, timed, answered)
@@ -115,10 +125,7 @@ def bench_spec(label, rows, timed, show_failures=0):  # type: ignore[no-untyped-
         meta = json.loads(r["meta"])
         if not ga and show_failures > 0:
             show_failures -= 1
-            said = (render_goal(compact_goal(gp.goal, graph)) if gp.goal is not None
-                    else f"refused: {gp.reason.value if gp.reason else '?'}")
-            print(f"  miss [{meta['construction']}] {r['instruction']!r}\n"
-                  f"       expected {r['reference']!r}\n       parsed   {said!r}", flush=True)
+            _miss(meta["construction"], r["instruction"], r["reference"], gp, graph)
         cells[r["family"]].append((tp, ga))
         for c in {meta["construction"], *meta["features"]}:
             by_construction[c].append(ga)
@@ -152,7 +159,7 @@ def main() -> None:
     ap.add_argument("--model-opt", action="append", default=[], metavar="KEY=VALUE",
                     help="another model parser option, e.g. quantize=int8 or threads=1 (model parser only)")
     ap.add_argument("--show-failures", type=int, default=0, metavar="N",
-                    help="print the first N goal_spec rows per suite whose parsed goal is wrong")
+                    help="print the first N tasks or goal_spec rows per suite whose parsed goal is wrong")
     ap.add_argument("--suites", nargs="+", default=["original", "held-out-b", "in-construction",
                                                      "held-out-construction", "held-out-family"])
     args = ap.parse_args()
@@ -184,11 +191,12 @@ def main() -> None:
             tasks = generate_tasks(args.per_cell, seed)
             if "original" in args.suites:
                 if seed == args.seeds[0]:
-                    bench_tasks("original: bundled", load_gsr_tasks(sample_configs_path()), {}, timed, 0)
-                bench_tasks(f"original: seed {seed}", tasks, {}, timed, seed)
+                    bench_tasks("original: bundled", load_gsr_tasks(sample_configs_path()), {}, timed, 0,
+                                args.show_failures)
+                bench_tasks(f"original: seed {seed}", tasks, {}, timed, seed, args.show_failures)
             if "held-out-b" in args.suites:
                 bench_tasks(f"held-out-b: seed {seed}", tasks, {t.number: paraphrase(t, seed, "b") for t in tasks},
-                            timed, seed)
+                            timed, seed, args.show_failures)
         for suite, rows in spec.items():
             if suite in args.suites and rows:
                 bench_spec(suite, rows, timed, args.show_failures)
