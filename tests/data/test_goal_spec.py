@@ -67,3 +67,17 @@ def test_every_goal_is_reachable() -> None:
 
 def test_benchmark_style_and_new_constructions_in_training() -> None:
     assert {"benchmark", "goal_statement", "polite_indirect", "purpose_clause"} <= {s.construction for s in ITEMS}
+
+
+def test_exclusions_are_answered_with_the_colour_exclusion() -> None:
+    buts = [s for s in samples(300, 11) if s.family == "move_but"]
+    assert buts
+    for s in buts:
+        sel = s.goal.conditions[0].subject  # type: ignore[union-attr]
+        assert not isinstance(sel, str) and len(sel.exclude_colours) == 1, s.text
+        colour = sel.exclude_colours[0]
+        assert f"except {colour}" in s.text  # the instruction may carry a typo of the colour
+        kind = sel.categories[0]
+        picked = set(sel.resolve(s.graph))
+        assert picked == {n.id for n in s.graph.nodes if n.category == kind and n.affordances.movable
+                          and n.colours != (colour,)}

@@ -14,7 +14,7 @@ from robosr.schema.graph import SceneGraph
 GOAL_SPEC_SYSTEM = "Write the goal of the instruction as goal text, one condition per line, using only the listed names."
 LLM_GOAL_SYSTEM = (
     GOAL_SPEC_SYSTEM + " Forms: 'X in Y', 'X on Y', 'X not in Y', 'Z open', 'Z closed', 'every [colour] kind in Y', "
-    "'{a, b} in Y', 'each of a, b in distinct {d1, d2} only'. Answer with the goal text only."
+    "'every kind except colour in Y', '{a, b} in Y', 'each of a, b in distinct {d1, d2} only'. Answer with the goal text only."
 )
 
 
