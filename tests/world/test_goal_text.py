@@ -96,12 +96,15 @@ def test_except_colour_keeps_the_other_colours_and_the_multi_coloured() -> None:
     assert set(sel.resolve(t.graph)) == {n.id for n in cubes if n.colours != ("yellow",)}
     assert render_goal(g) == "every cube except yellow in red_box"
     # compaction writes a complement with one colour left out as the exclusion, not as a name list
+    checked = 0
     for c in sorted({n.colours[0] for n in cubes if len(n.colours) == 1}):
         rest = tuple(n.id for n in cubes if n.colours != (c,))
         if len({n.colours for n in cubes if n.id in rest}) < 2:
             continue  # one colour left: "every red cube" is shorter
         text = render_goal(compact_goal(Goal((Located(Selector(names=rest), "in", "red_box"),)), t.graph))
         assert text == f"every cube except {c} in red_box"
+        checked += 1
+    assert checked  # the scene has three cube colours, so at least one complement spans two
 
 
 def _tasks():  # type: ignore[no-untyped-def]
