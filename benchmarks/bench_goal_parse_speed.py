@@ -5,8 +5,9 @@
 Parses the bundled sample's nine instructions and nine of their held-out-b paraphrases (generated
 tasks, seed 0) with constrained decoding, after one warm-up parse; prints load time, then mean /
 median / max seconds per parse and answer tokens for each thread count and weight format (float32, or
-int8 Linear weights: ``quantize=int8``), and how many answers differ from float32's.  The issue's target
-is < 1 s.  ``--ablate`` times each parse three ways in turn, on the same machine at the same moment
+int8 Linear weights: ``quantize=int8``), how many answers differ from float32's and how many came from
+the beam search that runs when the greedy answer leaves instruction words unexplained.  The issue's
+target is < 1 s.  ``--ablate`` times each parse three ways in turn, on the same machine at the same moment
 (so a shared machine's load falls on all three alike): as shipped, without the prompt opening's cached
 keys and values, and without both that and the allowed-rows-only output head; the answers must agree.
 """
@@ -46,20 +47,22 @@ def main() -> None:
             continue
         for n in args.threads:
             torch.set_num_threads(n)
-            times, toks, texts = [], [], []
+            times, toks, texts, beamed = [], [], [], 0
             for _ in range(args.repeat):
                 for ins, g in cases:
                     t1 = time.perf_counter()
                     out = parser.parse(ins, g)
                     times.append(time.perf_counter() - t1)
                     texts.append(out.text)
+                    beamed += out.detail.startswith("beam alternative")
                     toks.append(len(parser.lm.tokenizer(out.text)["input_ids"]))  # type: ignore[attr-defined]
             if not reference:
                 reference = texts
             diff = sum(a != b for a, b in zip(texts, reference))
             print(f"[{q}] threads {n}: {len(times)} parses, mean {statistics.mean(times):.3f} s, median "
                   f"{statistics.median(times):.3f} s, max {max(times):.3f} s; answer tokens mean "
-                  f"{statistics.mean(toks):.1f}; answers differing from the first run: {diff}", flush=True)
+                  f"{statistics.mean(toks):.1f}; answers differing from the first run: {diff}; answered by a beam "
+                  f"alternative (the greedy answer left words unexplained): {beamed}", flush=True)
 
 
 def ablate(parser, cases, threads, repeat, q):  # type: ignore[no-untyped-def]

@@ -27,6 +27,9 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     colour = scene_colours(s.graph)[0]
     assert accepts(g, f"every cube except {colour} on table") and not accepts(g, "every cube except mauve on table")
     assert accepts(g, "every cube on table") and accepts(g, "any of (every cube on table) or ({} on table)")
+    # a colour exclusion on a selector that has a colour excludes nothing: the decoder may not write one
+    assert not accepts(g, f"every {colour} cube except {colour} on table")
+    assert accepts(g, f"every {colour} cube except kind {scene_kinds(s.graph)[0]} on table")
     for glued in ("everycube on table", "every cube ontable", "every cubeon table", "any of(every cube on table)"):
         assert not accepts(g, glued), glued
     roles = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
@@ -69,3 +72,29 @@ def test_decoding_shortcuts_choose_the_same_tokens_as_the_full_model() -> None:
     ids = opening + tok.encode("table", add_special_tokens=False)
     g = decoding_grammar(["table", "red_cube1"], ["cube"], ["red"])
     assert dec.generate(model, ids, g, prefix=other) == dec.generate(model, ids, g)  # not its prefix: ignored
+
+
+def test_beam_alternatives_are_grammatical_and_ranked() -> None:
+    """``nbest``: as many distinct texts as beams, each one the scene grammar accepts, best first."""
+    from robosr.lm.constrained import GrammarDecoder
+
+    tok, _ = tokenizer()
+    model = _tiny_llama(len(tok))
+    dec = GrammarDecoder(tok)
+    s = next(iter(samples(1, 5)))
+    g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
+    ids = tok.encode("Names: " + ", ".join(scene_names(s.graph)) + "\nGoal:", add_special_tokens=False)
+    out = dec.nbest(model, ids, g, beams=4, max_new_tokens=16)
+    assert len(out) == 4
+    opening = ids[:3]
+    cached = dec.nbest(model, ids, g, beams=4, max_new_tokens=16, prefix=dec.prompt_prefix(model, opening))
+    assert [t for t, _ in cached] == [t for t, _ in out]  # the prompt opening's cache changes nothing
+    assert [sc for _, sc in cached] == pytest.approx([sc for _, sc in out], abs=1e-5)
+    scores = [sc for _, sc in out]
+    assert scores == sorted(scores, reverse=True)
+    import llguidance
+
+    _, ll = tokenizer()
+    for text, _ in out:  # each is in the grammar: a complete goal, or one the token limit cut short
+        m = llguidance.LLMatcher(ll, llguidance.LLMatcher.grammar_from_lark(g))
+        assert all(m.consume_token(t) for t in tok.encode(text, add_special_tokens=False)), text

@@ -54,6 +54,24 @@ _ROLE_EDITS = (
 )
 
 
+_SELECTOR = "selector: _EVERY [COLOUR] KIND modifier*"
+
+
+def _no_vacuous_exclusion(rules: str) -> str:
+    """A selector with a colour takes no colour exclusion (``every blue mug except red`` excludes
+    nothing): the decoder may write a colour or exclude colours, not both."""
+    if _SELECTOR not in rules or "-> except_colour" not in rules:
+        raise ConfigError("goal.lark changed: the decoding grammar cannot find the selector's modifiers")
+    block = rules[rules.index("?modifier:"):]
+    block = block[:block.index("\n\n")]
+    kept = [ln for ln in block.splitlines() if "-> except_colour" not in ln]
+    coloured = "\n".join(kept).replace("?modifier:", "?cmodifier:", 1)
+    if not coloured.lstrip().startswith("?cmodifier:"):  # pragma: no cover - the first line is kept
+        raise ConfigError("goal.lark changed: the colour exclusion is the selector's first modifier")
+    return rules.replace(_SELECTOR, "selector: _EVERY COLOUR KIND cmodifier* | _EVERY KIND modifier*") \
+        + "\n" + coloured + "\n"
+
+
 def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequence[str],
                      movable: Sequence[str] | None = None, targets: Sequence[str] | None = None,
                      openable: Sequence[str] | None = None) -> str:
@@ -66,7 +84,7 @@ def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequen
     if not names:
         raise ConfigError("constrained decoding needs at least one scene name")
     text = goal_grammar()
-    rules = text[:text.index(_RULES_END)]
+    rules = _no_vacuous_exclusion(text[:text.index(_RULES_END)])
     for old, new in _ROLE_EDITS:
         if old not in rules:
             raise ConfigError(f"goal.lark changed: the decoding grammar cannot find {old!r}")
@@ -196,13 +214,16 @@ class GrammarDecoder:
         return str(spec)
 
     def generate(self, model: Any, prompt_ids: Sequence[int], grammar: str | None, *, max_new_tokens: int = 96,
-                 eos_ids: Sequence[int] = (), full_head: bool = False, prefix: PromptPrefix | None = None) -> str:
+                 eos_ids: Sequence[int] = (), full_head: bool = False, prefix: PromptPrefix | None = None,
+                 keep: list[PromptPrefix] | None = None) -> str:
         """Greedy continuation of ``prompt_ids``; with ``grammar``, every token is one the grammar allows.
 
         Under a grammar only the allowed tokens' logits are computed (a few rows of the output head
         instead of all 49k: the head is a sixth of SmolLM2's weights read per token); ``full_head``
         computes them all, as a check that the choice is the same.  ``prefix`` (from
         :meth:`prompt_prefix`): when ``prompt_ids`` starts with it, its keys and values are reused.
+        ``keep``: the prompt's own keys and values (all but its last token) are appended to it, a
+        ``prefix`` for :meth:`nbest` on the same prompt that reads none of it again.
         """
         import llguidance.torch as lt
         import torch
@@ -246,6 +267,11 @@ class GrammarDecoder:
                 if len(out) >= max_new_tokens or (matcher is not None and matcher.is_stopped()):
                     break
                 hidden = step_fn(step)
+        if keep is not None and len(prompt_ids) > 1 and step_fn.cache is not None:
+            extra = int(step_fn.cache.get_seq_length()) - (len(prompt_ids) - 1)  # the answer and last prompt token
+            if extra > 0:
+                step_fn.cache.crop(-extra)  # transformers 5: a negative count removes that many from the end
+            keep.append(PromptPrefix(model, tuple(prompt_ids[:-1]), step_fn.cache))
         return str(self.tokenizer.decode(out, skip_special_tokens=True))
 
     def prompt_prefix(self, model: Any, prompt_ids: Sequence[int]) -> PromptPrefix:
@@ -257,6 +283,65 @@ class GrammarDecoder:
         with torch.inference_mode():
             step_fn(list(prompt_ids))
         return PromptPrefix(model, tuple(prompt_ids), step_fn.cache)
+
+    def nbest(self, model: Any, prompt_ids: Sequence[int], grammar: str, *, beams: int = 4,
+              max_new_tokens: int = 96, eos_ids: Sequence[int] = (),
+              prefix: PromptPrefix | None = None) -> list[tuple[str, float]]:
+        """The ``beams`` best texts the grammar allows, by beam search, best first, each with its mean
+        log-probability per token (the model's distribution renormalised over the allowed tokens):
+        alternatives for when the greedy answer is found wanting.  The prompt is read once and its
+        keys and values shared by the beams (``prefix`` as in :meth:`generate`)."""
+        import llguidance.torch as lt
+        import torch
+
+        root = self._llg.LLMatcher(self._lltok, self._llg.LLMatcher.grammar_from_lark(grammar))
+        if root.is_error():
+            raise ConfigError(f"decoding grammar rejected by llguidance: {root.get_error()}")
+        eos = set(eos_ids) | {self._lltok.eos_token}
+        step_fn = _Stepper(model, split=True)
+        bitmask = lt.allocate_token_bitmask(beams, self._lltok.vocab_size)
+        ids = list(prompt_ids)
+        live: list[tuple[list[int], float, Any]] = [([], 0.0, root)]  # tokens, log-probability, matcher
+        done: list[tuple[list[int], float]] = []
+        with torch.inference_mode():
+            if prefix is not None and prefix.model is model and len(ids) > len(prefix.ids) \
+                    and tuple(ids[:len(prefix.ids)]) == prefix.ids:
+                step_fn.cache = copy.deepcopy(prefix.cache)
+                ids = ids[len(prefix.ids):]
+            states = step_fn(ids)
+            for _ in range(max_new_tokens):
+                cands = []
+                for i, (_, score, m) in enumerate(live):
+                    lt.fill_next_token_bitmask(m, bitmask, i)
+                    allowed, logp = step_fn.allowed_logprobs(states[i:i + 1], bitmask[i], self._lltok.vocab_size)
+                    top = torch.topk(logp, min(beams, logp.shape[-1]))
+                    cands += [(score + float(lp), i, int(allowed[j])) for lp, j in zip(top.values, top.indices)]
+                cands.sort(reverse=True)
+                nxt: list[tuple[list[int], float, Any]] = []
+                rows: list[int] = []
+                for score, i, tok in cands:
+                    toks, _, m = live[i]
+                    if tok in eos:
+                        done.append((toks, score))
+                        continue
+                    m2 = m.deep_copy()
+                    if not m2.consume_token(tok):  # pragma: no cover - the mask forbids this
+                        continue
+                    if m2.is_stopped():  # nothing may follow: complete without an EOS token
+                        done.append((toks + [tok], score))
+                        continue
+                    nxt.append((toks + [tok], score, m2))
+                    rows.append(i)
+                    if len(nxt) == beams:
+                        break
+                if len(done) >= beams or not nxt:
+                    break
+                live = nxt
+                step_fn.cache.reorder_cache(torch.tensor(rows, dtype=torch.long))
+                states = step_fn.batch([toks[-1] for toks, _, _ in live])
+        done += [(toks, score) for toks, score, _ in live] if len(done) < beams else []
+        ranked = sorted(((s / max(1, len(t)), t) for t, s in done), key=lambda x: -x[0])[:beams]
+        return [(str(self.tokenizer.decode(t, skip_special_tokens=True)), s) for s, t in ranked]
 
     def logits_processor(self, grammars: Sequence[str | None], eos_id: int | None = None) -> GrammarLogitsProcessor:
         """A ``transformers`` logits processor constraining row ``i`` of a batched ``generate`` to ``grammars[i]``
@@ -384,6 +469,26 @@ class _Stepper:
         res = self.net(input_ids=torch.tensor([ids], dtype=torch.long), **kw)
         self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
         return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
+
+    def batch(self, tokens: list[int]) -> Any:
+        """One token for each of a batch of sequences sharing the cache's length: their last states."""
+        import torch
+
+        kw: dict[str, Any] = {"use_cache": True, self.kw: self.cache}
+        if not self.split:
+            kw["logits_to_keep"] = 1
+        res = self.net(input_ids=torch.tensor([[t] for t in tokens], dtype=torch.long), **kw)
+        self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
+        return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
+
+    def allowed_logprobs(self, state: Any, bits: Any, vocab: int) -> tuple[Any, Any]:
+        """The tokens set in bitmask row ``bits`` and their log-probabilities renormalised over them."""
+        import torch
+
+        allowed = torch.nonzero(((bits.unsqueeze(-1) >> _bit_shifts()) & 1).flatten()).flatten()
+        allowed = allowed[allowed < min(int(self.head.weight.shape[0]) if self.split else state.shape[-1], vocab)]
+        logits = state[0] @ self.head.weight[allowed].T if self.split else state[0, allowed]
+        return allowed, torch.log_softmax(logits.float(), dim=-1)
 
     def logits(self, state: Any) -> Any:
         return (state @ self.head.weight.T if self.split else state).float()

@@ -1,0 +1,224 @@
+"""Does a parsed goal account for what the instruction says?  A check on a model's answer.
+
+A small model can write a goal that parses and grounds yet ignores part of the instruction: it copies
+the container's colour onto the objects ("the red bin gets the white blocks" -> ``every red cube in
+red_box``) or writes a state nobody asked for.  Grammar-constrained decoding cannot see that; this
+check can, from closed-class words only (no scene names, no sentence patterns):
+
+- every colour word must be reflected in the goal: a colour some named, selected or target object has,
+  or a selector's colour or colour exclusion;
+- every word for a kind of movable thing (cube, cup, book; synonyms included) must be reflected by a
+  goal object of that kind, and every word for a box, drawer, cabinet or table by a place in the goal
+  of that kind, or one it is part of or has as a part ("the cabinet's top drawer");
+- a colour word on a container ("the blue tray") must be a target's colour, one on an object ("the red
+  cups") a colour of what moves, and one after an exclusion ("but not the red ones") must not be the
+  colour of anything moved;
+- a selector's colour (``every blue mug``) must be a colour the instruction gives to objects;
+- a drawer picked by level ("the top drawer", "the third drawer from the bottom") must be in the goal;
+- a state condition (``drawer_low closed``) needs an open/close word in the instruction, and an
+  open/close request ("and close it afterwards") needs a state condition.
+
+Words inside a multi-word asset phrase of the scene ("pudding cup") are not read as kind words.  The
+check never refuses by itself: :class:`~robosr.agents.goalparse.model.ModelGoalParser` uses it to
+choose among beam-search alternatives, keeping its greedy answer when none passes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from itertools import pairwise
+
+from robosr.agents.interpreter.lexicon import (
+    COLOURS,
+    CONTAINER_KINDS,
+    DETERMINERS,
+    DRAWER_POSITIONS,
+    KINDS,
+    MODIFIERS,
+    scene_phrases,
+    tokenize,
+)
+from robosr.errors import GoalError
+from robosr.schema.graph import SceneGraph
+from robosr.world.goals import AnyOf, Assignment, Goal, HasState, Located, NotLocated, Selector, Subject
+
+_STATE_STEMS = ("open", "clos", "shut", "unclos", "unshut")
+_STATE_PHRASES = (("push", "in"), ("pushes", "in"), ("pushing", "in"), ("pull", "out"), ("pulls", "out"),
+                  ("pulling", "out"), ("slide", "in"), ("slide", "out"))  # drawers: close / open
+_CATEGORY_KIND = {"lid_box": "box"}  # node categories under the lexicon's kind names
+_TARGET_KINDS = frozenset({"box", "drawer", "cabinet", "table"})  # never moved: a colour on one names a target
+# words that put a following colour outside the selection ("but not the red ones", "other than the blue")
+_EXCEPT = frozenset({"except", "excluding", "exclude", "apart", "than", "not", "without"})
+_ORDINALS = {"first": 1, "1st": 1, "second": 2, "2nd": 2, "third": 3, "3rd": 3}
+_LEVELS = ("low", "middle", "high")  # drawers, bottom to top
+
+
+def _selectors(goal: Goal) -> Iterator[tuple[Selector, tuple[str, ...]]]:
+    """Every selector with the targets of its condition."""
+    for c in goal.conditions:
+        if isinstance(c, Located | NotLocated) and isinstance(c.subject, Selector):
+            yield c.subject, (c.target,) if isinstance(c.target, str) else c.target
+        elif isinstance(c, Assignment):
+            yield from ((g, c.targets) for g in c.groups if isinstance(g, Selector))
+        elif isinstance(c, AnyOf):
+            for a in c.alternatives:
+                yield from _selectors(a)
+
+
+def _sides(goal: Goal, graph: SceneGraph, out: dict[str, set[str]]) -> None:
+    """Names by role: ``moved`` (what must end up somewhere), ``subject`` (anything a condition is
+    about, exclusions included), ``target`` (where things go or must not go), ``source`` (where a
+    selector picks from: "the cubes in the red box"), ``state``."""
+    def subject(s: Subject, positive: bool) -> None:
+        names = {s} if isinstance(s, str) else set(s.resolve(graph)) | set(s.exclude)
+        out["subject"].update(names)
+        if isinstance(s, Selector) and s.located:
+            out["source"].add(s.located[1])
+        if positive:
+            out["moved"].update({s} if isinstance(s, str) else s.resolve(graph))
+
+    for c in goal.conditions:
+        if isinstance(c, Located | NotLocated):
+            subject(c.subject, isinstance(c, Located))
+            out["target"].update((c.target,) if isinstance(c.target, str) else c.target)
+        elif isinstance(c, Assignment):
+            for g in c.groups:
+                subject(g, True)
+            out["target"].update(c.targets)
+        elif isinstance(c, HasState):
+            out["state"].add(c.obj)
+        else:
+            for a in c.alternatives:
+                _sides(a, graph, out)
+
+
+def _content_words(instruction: str, graph: SceneGraph) -> list[str]:
+    """The instruction's words, ``red_cubes`` split at ``_``, less those inside a multi-word phrase
+    naming a scene object ("pudding cup" is not a cup)."""
+    words = [p for w in tokenize(instruction) for p in w.replace("/", "_").split("_") if p]
+    phrases = sorted((p for p in scene_phrases(graph) if len(p) > 1), key=len, reverse=True)
+    keep = [True] * len(words)
+    for p in phrases:
+        for i in range(len(words) - len(p) + 1):
+            if tuple(words[i:i + len(p)]) == p:
+                keep[i:i + len(p)] = [False] * len(p)
+    return [w for w, k in zip(words, keep) if k]
+
+
+def _kind_after(words: list[str], i: int) -> str:
+    """The kind word right after position ``i`` (modifiers skipped), or ``""``."""
+    for w in words[i + 1:i + 4]:
+        if w in MODIFIERS:
+            continue
+        return KINDS.get(w, ("", False))[0]
+    return ""
+
+
+_TOGGLE_VERBS = frozenset({"open", "opens", "close", "closes", "shut", "shuts"})
+_TOGGLE_OBJECTS = DETERMINERS | {"it", "them", "both", "all", "every", "each"}
+
+
+def _toggle_request(words: list[str], graph: SceneGraph) -> bool:
+    """An open/close verb with an object ("close it", "shut the top drawer", "push in drawer_low");
+    "the open drawer" is an adjective, not a request."""
+    names = {p for n in graph.ids for p in (n, n.rsplit("/", 1)[-1])}
+    for i, w in enumerate(words[:-1]):
+        nxt = words[i + 2] if (w, words[i + 1]) in _STATE_PHRASES and i + 2 < len(words) else words[i + 1]
+        if (w in _TOGGLE_VERBS or (w, words[i + 1]) in _STATE_PHRASES) and (nxt in _TOGGLE_OBJECTS or nxt in names):
+            return True
+    return False
+
+
+def _excepted(words: list[str], i: int) -> bool:
+    """Whether an exclusion word shortly before ``words[i]`` governs it ("but not the red ones"); a
+    "not" counts only before a noun phrase ("why don't you put ..." is no exclusion)."""
+    for j in range(max(0, i - 4), i):
+        if words[j] in _EXCEPT and (words[j] != "not" or words[j + 1] in DETERMINERS or words[j + 1] in COLOURS
+                                    or words[j + 1] in ("any", "all")):
+            return True
+    return False
+
+
+def _drawer_position(words: list[str], i: int) -> str:
+    """The drawer level word ``i`` picks: "top drawer", "third drawer from the bottom"; else ``""``."""
+    w = words[i]
+    if w in _ORDINALS:
+        tail = words[i + 1:i + 6]
+        if "from" in tail:
+            end = next((DRAWER_POSITIONS.get(x, "") for x in tail[tail.index("from") + 1:]
+                        if DRAWER_POSITIONS.get(x) in ("low", "high")), "")
+            if end:
+                n = _ORDINALS[w]
+                return _LEVELS[n - 1] if end == "low" else _LEVELS[len(_LEVELS) - n] if n <= len(_LEVELS) else ""
+        return ""
+    if w in DRAWER_POSITIONS and _kind_after(words, i) == "drawer" and words[i - 1:i] != ["from"] \
+            and words[max(0, i - 2):i] != ["from", "the"]:
+        return DRAWER_POSITIONS[w]
+    return ""
+
+
+def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, ...]:
+    """What ``goal`` leaves unexplained in ``instruction`` (empty: it accounts for every checked word)."""
+    sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
+    try:
+        _sides(goal, graph, sides)
+    except GoalError:  # a selector naming what the scene lacks: grounding reports that, not this check
+        return ()
+
+    def colours(names: set[str]) -> set[str]:
+        return {c for n in names if n in graph for c in graph.node(n).colours}
+
+    selected = {c for s, _ in _selectors(goal) for c in (s.colour, *s.exclude_colours) if c}
+    excluded = {c for s, _ in _selectors(goal) for c in s.exclude_colours}
+    subject_colours = colours(sides["subject"]) | selected
+    target_colours = colours(sides["target"] | sides["source"])
+    all_colours = subject_colours | target_colours | colours(sides["state"])
+    moved_single = {graph.node(n).colours[0] for n in sides["moved"] if len(graph.node(n).colours) == 1}
+    kinds = {_CATEGORY_KIND.get(graph.node(n).category, graph.node(n).category)
+             for side in sides.values() for n in side if n in graph}
+    places = {m for n in sides["target"] | sides["source"] | sides["state"] if n in graph
+              for m in (n, graph.parent_of(n), *graph.parts_of(n)) if m}  # "the cabinet's drawer": both
+    place_kinds = {_CATEGORY_KIND.get(graph.node(n).category, graph.node(n).category) for n in places}
+    present_places = {_CATEGORY_KIND.get(n.category, n.category) for n in graph.nodes}
+    present = {_CATEGORY_KIND.get(n.category, n.category) for n in graph.nodes if n.affordances.movable}
+    words = _content_words(instruction, graph)
+    missing: list[str] = []
+    object_colours: set[str] = set()  # colours the instruction gives to what moves ...
+    place_colours: set[str] = set()  # ... and to containers
+    for i, w in enumerate(words):
+        colour = COLOURS.get(w)
+        if colour:
+            kind = _kind_after(words, i)
+            (place_colours if kind in _TARGET_KINDS else object_colours).add(colour)
+            if _excepted(words, i) and kind not in _TARGET_KINDS:
+                if colour not in excluded and colour in moved_single:  # "all cubes but not the red ones"
+                    missing.append(f"{w!r} objects are excluded but moved")
+            elif colour not in all_colours:
+                missing.append(f"colour word {w!r}")
+            elif kind in _TARGET_KINDS and colour not in target_colours:
+                missing.append(f"{w!r} {kind} is not a target")
+            elif kind and kind not in _TARGET_KINDS | CONTAINER_KINDS and kind != "item" \
+                    and colour not in subject_colours:
+                missing.append(f"{w!r} {kind} is not what moves")
+        kind = KINDS.get(w, ("", False))[0]
+        if kind and kind != "item" and kind not in CONTAINER_KINDS and kind not in kinds and kind in present:
+            missing.append(f"kind word {w!r}")
+        elif kind in _TARGET_KINDS and kind in present_places and kind not in place_kinds and not _excepted(words, i):
+            missing.append(f"no {kind} in the goal for {w!r}")
+        level = _drawer_position(words, i)
+        drawers = [n for n in graph.ids if n.endswith(f"drawer_{level}")] if level else []
+        if drawers and not (set(drawers) & (sides["target"] | sides["source"] | sides["state"])):
+            missing.append(f"the {level} drawer")
+    # a selector's colour comes from a colour word on the objects, or from matching its target's colour
+    # ("each cube in the box of its colour"), never from a colour the instruction gives a container alone
+    # ("the red bin gets the blocks" is not every red block)
+    for s, targets in _selectors(goal):
+        c = s.colour
+        if c and c not in object_colours and (c in place_colours or c not in colours(set(targets))):
+            missing.append(f"a {c} selection no object word asks for")
+    pairs = set(pairwise(words))
+    if sides["state"] and not any(w.startswith(_STATE_STEMS) for w in words) and not pairs & set(_STATE_PHRASES):
+        missing.append("a state condition no open/close word asks for")
+    if not sides["state"] and _toggle_request(tokenize(instruction), graph):
+        missing.append("an open/close request no state condition answers")
+    return tuple(dict.fromkeys(missing))

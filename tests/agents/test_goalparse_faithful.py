@@ -1,0 +1,87 @@
+"""The answer check: a goal must account for the instruction's colour, kind, drawer-level and state words."""
+
+from __future__ import annotations
+
+import pytest
+
+from robosr.agents.goalparse.faithful import unaccounted
+from robosr.data.goal_spec import samples
+from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+from robosr.world.goal_ground import ground_names
+from robosr.world.goal_text import parse_goal_text
+
+
+@pytest.fixture(scope="module")
+def scene():  # type: ignore[no-untyped-def]
+    """Red, yellow and blue boxes, one mug and one cube of each colour, a three-drawer cabinet."""
+    return load_gsr_tasks(sample_configs_path())[6].graph
+
+
+def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: ignore[no-untyped-def]
+    return unaccounted(instruction, ground_names(parse_goal_text(goal), graph), graph)
+
+
+@pytest.mark.parametrize(("instruction", "right", "wrong"), [
+    # colours bind to what they describe: an object's colour to what moves, a box's to the target
+    ("put the blue cube into the red box", "blue_cube1 in red_box", "red_cube1 in red_box"),
+    ("put the blue cube into the red box", "blue_cube1 in red_box", "red_cube1 in blue_box"),
+    ("the yellow crate should hold the red block", "red_cube1 in yellow_box", "yellow_cube1 in yellow_box"),
+    # a selector's colour must be one the instruction gives to objects
+    ("put the mugs into the blue box", "every mug in blue_box", "every blue mug in blue_box"),
+    # ... or from matching the target's colour, when the instruction names no colour for it
+    ("sort the mugs into the boxes of their colours", "every red mug in red_box\nevery blue mug in blue_box\n"
+     "every yellow mug in yellow_box", "every red mug in blue_box\nevery blue mug in red_box\n"
+     "every yellow mug in yellow_box"),
+    # kind words: what moves must be of the kinds named
+    ("put the mugs in the bottom drawer", "every mug in drawer_low", "every cube in drawer_low"),
+    # a container word needs a place of that kind in the goal: a drawer, or the cabinet it is part of
+    ("put the red mug in any drawer", "red_mug1 in one of {drawer_low, drawer_middle, drawer_high}",
+     "red_mug1 in red_box"),
+    ("put the red mug in the cabinet's top drawer", "red_mug1 in drawer_high", "red_mug1 in red_box"),
+    # drawer levels, plain and ordinal
+    ("put the red mug into the second drawer from the top", "red_mug1 in drawer_middle", "red_mug1 in drawer_high"),
+    ("put the red mug into the first drawer from the top", "red_mug1 in drawer_high", "red_mug1 in drawer_low"),
+    ("stick the cube of blue colour into the uppermost drawer", "blue_cube1 in drawer_high",
+     "blue_cube1 in drawer_middle"),
+    # a state needs an open/close word ("push in" closes a drawer)
+    ("push in the top drawer", "drawer_high closed", "drawer_low closed"),
+    ("put the mugs in the bottom drawer", "every mug in drawer_low", "drawer_low closed"),
+    ("put the red cube in the top drawer and close it", "red_cube1 in drawer_high\ndrawer_high closed",
+     "red_cube1 in drawer_high"),
+    ("put the red cube in drawer_high, then shut drawer_high", "red_cube1 in drawer_high\ndrawer_high closed",
+     "red_cube1 in drawer_high"),
+    # what an exclusion leaves out must not move
+    ("put every cube but not the yellow ones into the blue box", "every cube except yellow in blue_box",
+     "every cube in blue_box"),
+])
+def test_right_answers_pass_and_wrong_ones_are_caught(scene, instruction: str, right: str, wrong: str) -> None:  # type: ignore[no-untyped-def]
+    assert _check(instruction, right, scene) == ()
+    assert _check(instruction, wrong, scene), wrong
+
+
+def test_exclusions_may_be_answered_by_names_and_rhetorical_negation_is_no_exclusion(scene) -> None:  # type: ignore[no-untyped-def]
+    assert _check("move all cubes other than the yellow one into the blue box", "{red_cube1, blue_cube1} in blue_box",
+                  scene) == ()
+    # "why don't you" is a request, not an exclusion of the red mug
+    assert _check("why don't you put the red mug in the yellow box?", "red_mug1 in yellow_box", scene) == ()
+    assert _check("pull out the middle drawer", "drawer_middle open", scene) == ()
+    assert _check("put the red cube into the open drawer", "red_cube1 in drawer_low", scene) == ()  # an adjective
+
+
+def test_words_inside_an_asset_phrase_are_not_kind_words() -> None:
+    graph = load_gsr_tasks(sample_configs_path())[2].graph  # chocolate_pudding, plate, mugs
+    assert _check("put the pudding cup on the plate", "chocolate_pudding on plate", graph) == ()
+    assert _check("put the cup on the plate", "chocolate_pudding on plate", graph)
+
+
+def test_the_generators_own_answers_pass() -> None:
+    """The check must not second-guess right answers: the goal_spec generator's answers (every family and
+    construction, renamed scenes included) pass it nearly always."""
+    items = list(samples(300, 11))
+    flagged = [s for s in items if unaccounted(s.instruction, s.goal, s.graph)]
+    assert len(flagged) <= 0.03 * len(items), [(s.instruction, s.text) for s in flagged[:5]]
+
+
+def test_benchmark_goals_pass_on_their_own_instructions() -> None:
+    for t in load_gsr_tasks(sample_configs_path()):
+        assert unaccounted(t.instruction, t.goal, t.graph) == (), t.instruction

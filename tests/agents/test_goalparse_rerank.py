@@ -1,0 +1,65 @@
+"""The model parser's answer check: a greedy answer that leaves instruction words unexplained is replaced
+by the best beam alternative that explains them, and kept when none does (no weights needed: the
+decoder is a stand-in that answers as a model would)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from robosr.agents.goalparse.model import ModelGoalParser, ModelGoalParserConfig
+from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+
+
+class _Decoder:
+    def __init__(self, greedy: str, beams: list[str]) -> None:
+        self.greedy, self.beams, self.nbest_calls = greedy, beams, 0
+
+    def generate(self, *a: Any, keep: list | None = None, **k: Any) -> str:
+        return self.greedy
+
+    def nbest(self, *a: Any, **k: Any) -> list[tuple[str, float]]:
+        self.nbest_calls += 1
+        return [(b, -0.1 * i) for i, b in enumerate(self.beams)]
+
+
+def _parser(decoder: _Decoder, beams: int = 4) -> ModelGoalParser:
+    p = object.__new__(ModelGoalParser)  # no weights: only the decoding is stood in for
+    p.cfg = ModelGoalParserConfig(beams=beams)
+    p.decoder = decoder  # type: ignore[assignment]
+    p.prefix = None
+    p.lm = type("LM", (), {"model": None, "eos_ids": ()})()  # type: ignore[assignment]
+    p._inputs = lambda instruction, graph: ([1, 2, 3], "grammar")  # type: ignore[method-assign]
+    return p
+
+
+@pytest.fixture(scope="module")
+def graph():  # type: ignore[no-untyped-def]
+    return load_gsr_tasks(sample_configs_path())[6].graph
+
+
+def test_a_wrong_greedy_answer_is_replaced_by_the_first_alternative_that_explains_the_words(graph) -> None:  # type: ignore[no-untyped-def]
+    dec = _Decoder("red_cube1 in red_box", ["red_cube1 in red_box", "blue_cube1 in blue_box", "blue_cube1 in red_box",
+                                            "every cube in red_box"])
+    out = _parser(dec).parse("put the blue cube into the red box", graph)
+    assert out.text == "blue_cube1 in red_box" and dec.nbest_calls == 1
+    assert "beam alternative" in out.detail and "colour word 'blue'" in out.detail
+
+
+def test_a_right_greedy_answer_costs_no_beam_search_and_no_passing_alternative_keeps_it(graph) -> None:  # type: ignore[no-untyped-def]
+    dec = _Decoder("blue_cube1 in red_box", [])
+    assert _parser(dec).parse("put the blue cube into the red box", graph).text == "blue_cube1 in red_box"
+    assert dec.nbest_calls == 0
+    dec = _Decoder("red_cube1 in red_box", ["yellow_cube1 in red_box"])
+    out = _parser(dec).parse("put the blue cube into the red box", graph)
+    assert out.text == "red_cube1 in red_box" and out.detail == "" and dec.nbest_calls == 1
+    off = _Decoder("red_cube1 in red_box", ["blue_cube1 in red_box"])
+    assert _parser(off, beams=1).parse("put the blue cube into the red box", graph).text == "red_cube1 in red_box"
+    assert off.nbest_calls == 0
+
+
+def test_an_answer_that_does_not_ground_also_gets_alternatives(graph) -> None:  # type: ignore[no-untyped-def]
+    dec = _Decoder("drawer_low in red_box", ["blue_cube1 in red_box"])  # a drawer cannot move
+    out = _parser(dec).parse("put the blue cube into the red box", graph)
+    assert out.ok and out.text == "blue_cube1 in red_box" and "does not ground" in out.detail
