@@ -53,6 +53,13 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     # what an exclusion leaves out must not move
     ("put every cube but not the yellow ones into the blue box", "every cube except yellow in blue_box",
      "every cube in blue_box"),
+    # ... and what it leaves in must
+    ("put all the cubes other than the yellow ones into the blue box", "{red_cube1, blue_cube1} in blue_box",
+     "red_cube1 in blue_box"),
+    # small typos (neighbouring letters swapped) still count as the word
+    ("put the bleu cube into the red box", "blue_cube1 in red_box", "red_cube1 in red_box"),
+    ("put the red mug into the top drawer and clsoe it", "red_mug1 in drawer_high\ndrawer_high closed",
+     "red_mug1 in drawer_high"),
 ])
 def test_right_answers_pass_and_wrong_ones_are_caught(scene, instruction: str, right: str, wrong: str) -> None:  # type: ignore[no-untyped-def]
     assert _check(instruction, right, scene) == ()
@@ -85,3 +92,11 @@ def test_the_generators_own_answers_pass() -> None:
 def test_benchmark_goals_pass_on_their_own_instructions() -> None:
     for t in load_gsr_tasks(sample_configs_path()):
         assert unaccounted(t.instruction, t.goal, t.graph) == (), t.instruction
+
+
+def test_typo_mending_leaves_real_words_alone() -> None:
+    from robosr.agents.goalparse.faithful import _spelled
+
+    assert [_spelled(w) for w in ("whtie", "yelolw", "excpet", "cbues")] == ["white", "yellow", "except", "cubes"]
+    assert [_spelled(w) for w in ("place", "that", "then", "apiece", "red")] == ["place", "that", "then", "apiece",
+                                                                              "red"]

@@ -25,6 +25,7 @@ choose among beam-search alternatives, keeping its greedy answer when none passe
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from itertools import pairwise
 
@@ -92,10 +93,34 @@ def _sides(goal: Goal, graph: SceneGraph, out: dict[str, set[str]]) -> None:
                 _sides(a, graph, out)
 
 
+def _one_swap(a: str, b: str) -> bool:
+    """``a`` is ``b`` with two neighbouring letters swapped ("whtie", "clsoe"); substitutions are not
+    mended, as they turn real words into checked ones ("place" is not "plate")."""
+    if len(a) != len(b) or a == b:
+        return False
+    diff = [k for k in range(len(a)) if a[k] != b[k]]
+    return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
+
+
+@functools.cache
+def _vocabulary() -> tuple[str, ...]:
+    return tuple(sorted(set(COLOURS) | set(KINDS) | _TOGGLE_VERBS | {"except", "excluding", "closed", "opened"}))
+
+
+@functools.cache
+def _spelled(word: str) -> str:
+    """``word``, or the one checked word it is a small typo of ("whtie" -> "white", "clsoe" ->
+    "close"): a misspelt colour must still count, or a right answer would look wrong."""
+    if len(word) < 4 or word in COLOURS or word in KINDS or not word.isalpha():
+        return word
+    near = [v for v in _vocabulary() if _one_swap(word, v)]
+    return near[0] if len(near) == 1 else word
+
+
 def _content_words(instruction: str, graph: SceneGraph) -> list[str]:
-    """The instruction's words, ``red_cubes`` split at ``_``, less those inside a multi-word phrase
-    naming a scene object ("pudding cup" is not a cup)."""
-    words = [p for w in tokenize(instruction) for p in w.replace("/", "_").split("_") if p]
+    """The instruction's words, ``red_cubes`` split at ``_`` and small typos of checked words mended,
+    less those inside a multi-word phrase naming a scene object ("pudding cup" is not a cup)."""
+    words = [_spelled(p) for w in tokenize(instruction) for p in w.replace("/", "_").split("_") if p]
     phrases = sorted((p for p in scene_phrases(graph) if len(p) > 1), key=len, reverse=True)
     keep = [True] * len(words)
     for p in phrases:
@@ -137,6 +162,19 @@ def _excepted(words: list[str], i: int) -> bool:
                                     or words[j + 1] in ("any", "all")):
             return True
     return False
+
+
+def _excluded_from(words: list[str], i: int) -> str:
+    """The plural kind an exclusion before ``words[i]`` takes from ("all the blocks except the red
+    ones" -> ``cube``; "things" -> ``item``), or ``""`` when there is none or it is singular."""
+    j = next((j for j in range(i - 1, max(-1, i - 5), -1) if words[j] in _EXCEPT), None)
+    if j is None:
+        return ""
+    for w in reversed(words[max(0, j - 4):j]):
+        kind, plural = KINDS.get(w, ("", False))
+        if kind:
+            return kind if plural and kind not in CONTAINER_KINDS else ""
+    return ""
 
 
 def _drawer_position(words: list[str], i: int) -> str:
@@ -193,6 +231,11 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
             if _excepted(words, i) and kind not in _TARGET_KINDS:
                 if colour not in excluded and colour in moved_single:  # "all cubes but not the red ones"
                     missing.append(f"{w!r} objects are excluded but moved")
+                head = _excluded_from(words, i)
+                rest = {n.id for n in graph.nodes if n.affordances.movable and n.colours != (colour,)
+                        and (head == "item" or _CATEGORY_KIND.get(n.category, n.category) == head)}
+                if head and not rest <= sides["moved"]:  # ... and all the others are
+                    missing.append(f"not all the {head}s but the {w} ones move")
             elif colour not in all_colours:
                 missing.append(f"colour word {w!r}")
             elif kind in _TARGET_KINDS and colour not in target_colours:
@@ -219,6 +262,6 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
     pairs = set(pairwise(words))
     if sides["state"] and not any(w.startswith(_STATE_STEMS) for w in words) and not pairs & set(_STATE_PHRASES):
         missing.append("a state condition no open/close word asks for")
-    if not sides["state"] and _toggle_request(tokenize(instruction), graph):
+    if not sides["state"] and _toggle_request([_spelled(w) for w in tokenize(instruction)], graph):
         missing.append("an open/close request no state condition answers")
     return tuple(dict.fromkeys(missing))
