@@ -26,6 +26,10 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     ("put the blue cube into the red box", "blue_cube1 in red_box", "red_cube1 in red_box"),
     ("put the blue cube into the red box", "blue_cube1 in red_box", "red_cube1 in blue_box"),
     ("the yellow crate should hold the red block", "red_cube1 in yellow_box", "yellow_cube1 in yellow_box"),
+    # where every mention of a kind has a colour, what moves of that kind has it
+    ("the blue crate should get the red cubes", "every red cube in blue_box", "every cube in blue_box"),
+    ("put the red and the blue cubes into the yellow box", "{red_cube1, blue_cube1} in yellow_box",
+     "every cube in yellow_box"),
     # a selector's colour must be one the instruction gives to objects
     ("put the mugs into the blue box", "every mug in blue_box", "every blue mug in blue_box"),
     # ... or from matching the target's colour, when the instruction names no colour for it
@@ -100,3 +104,15 @@ def test_typo_mending_leaves_real_words_alone() -> None:
     assert [_spelled(w) for w in ("whtie", "yelolw", "excpet", "cbues")] == ["white", "yellow", "except", "cubes"]
     assert [_spelled(w) for w in ("place", "that", "then", "apiece", "red")] == ["place", "that", "then", "apiece",
                                                                               "red"]
+
+
+def test_named_targets_are_those_named_by_colour_or_level(scene) -> None:  # type: ignore[no-untyped-def]
+    from robosr.agents.goalparse.faithful import named_targets
+    from robosr.prompts.goals import scene_roles
+
+    targets = scene_roles(scene)[1]
+    assert named_targets("the blue crate should get the red cube", scene, targets) == ["blue_box"]
+    assert named_targets("the red cube goes in the second drawer from the bottom", scene, targets) == [
+        "short_cabinet/drawer_middle"]
+    assert named_targets("put the red cube somewhere", scene, targets) == []  # names none: no narrowing
+    assert named_targets("put every cube except the blue ones in the red box", scene, targets) == ["red_box"]

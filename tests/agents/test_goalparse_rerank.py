@@ -13,11 +13,11 @@ from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 
 
 class _Decoder:
-    def __init__(self, greedy: str, beams: list[str]) -> None:
-        self.greedy, self.beams, self.nbest_calls = greedy, beams, 0
+    def __init__(self, greedy: str, beams: list[str], narrowed: str = "") -> None:
+        self.greedy, self.beams, self.narrowed, self.nbest_calls = greedy, beams, narrowed, 0
 
-    def generate(self, *a: Any, keep: list | None = None, **k: Any) -> str:
-        return self.greedy
+    def generate(self, model: Any, ids: Any, grammar: str, *a: Any, keep: list | None = None, **k: Any) -> str:
+        return self.narrowed if grammar == "narrowed" else self.greedy
 
     def nbest(self, *a: Any, **k: Any) -> list[tuple[str, float]]:
         self.nbest_calls += 1
@@ -30,7 +30,7 @@ def _parser(decoder: _Decoder, beams: int = 4) -> ModelGoalParser:
     p.decoder = decoder  # type: ignore[assignment]
     p.prefix = None
     p.lm = type("LM", (), {"model": None, "eos_ids": ()})()  # type: ignore[assignment]
-    p._inputs = lambda instruction, graph: ([1, 2, 3], "grammar")  # type: ignore[method-assign]
+    p._inputs = lambda instruction, graph, narrow=False: ([1, 2, 3], "narrowed" if narrow else "grammar")  # type: ignore[method-assign]
     return p
 
 
@@ -63,3 +63,9 @@ def test_an_answer_that_does_not_ground_also_gets_alternatives(graph) -> None:  
     dec = _Decoder("drawer_low in red_box", ["blue_cube1 in red_box"])  # a drawer cannot move
     out = _parser(dec).parse("put the blue cube into the red box", graph)
     assert out.ok and out.text == "blue_cube1 in red_box" and "does not ground" in out.detail
+
+
+def test_when_no_beam_passes_the_targets_are_narrowed_to_those_named(graph) -> None:  # type: ignore[no-untyped-def]
+    dec = _Decoder("blue_cube1 in drawer_low", ["blue_cube1 in blue_box"], narrowed="blue_cube1 in red_box")
+    out = _parser(dec).parse("put the blue cube into the red box", graph)
+    assert out.text == "blue_cube1 in red_box" and "named targets" in out.detail

@@ -13,7 +13,8 @@ check can, from closed-class words only (no scene names, no sentence patterns):
 - a colour word on a container ("the blue tray") must be a target's colour, one on an object ("the red
   cups") a colour of what moves, and one after an exclusion ("but not the red ones") must not be the
   colour of anything moved;
-- a selector's colour (``every blue mug``) must be a colour the instruction gives to objects;
+- a selector's colour (``every blue mug``) must be a colour the instruction gives to objects, and
+  where every mention of a kind has colours ("the red blocks"), what moves of it must have them;
 - a drawer picked by level ("the top drawer", "the third drawer from the bottom") must be in the goal;
 - a state condition (``drawer_low closed``) needs an open/close word in the instruction, and an
   open/close request ("and close it afterwards") needs a state condition.
@@ -26,7 +27,7 @@ choose among beam-search alternatives, keeping its greedy answer when none passe
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from itertools import pairwise
 
 from robosr.agents.interpreter.lexicon import (
@@ -195,6 +196,33 @@ def _drawer_position(words: list[str], i: int) -> str:
     return ""
 
 
+def _colour_bound(words: list[str], graph: SceneGraph, moved: set[str]) -> list[str]:
+    """Where every mention of a kind of movable thing carries colours ("the red blocks", "the red and
+    blue cups"), what moves of that kind must have one of them: ``every cube`` is not the red blocks."""
+    mentions: dict[str, list[set[str]]] = {}
+    for i, w in enumerate(words):
+        kind = KINDS.get(w, ("", False))[0]
+        if not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
+            continue
+        found: set[str] = set()
+        j = i - 1
+        while j >= 0 and (words[j] in COLOURS or words[j] in MODIFIERS or words[j] in DETERMINERS
+                          or words[j] in ("and", "or", ",")):
+            found |= {COLOURS[words[j]]} if words[j] in COLOURS else set()
+            j -= 1
+        mentions.setdefault(kind, []).append(found)
+    out = []
+    for kind, sets in mentions.items():
+        if not all(sets):
+            continue
+        allowed = set().union(*sets)
+        stray = sorted(n for n in moved if n in graph and _CATEGORY_KIND.get(graph.node(n).category,
+                       graph.node(n).category) == kind and not set(graph.node(n).colours) & allowed)
+        if stray:
+            out.append(f"{', '.join(stray)} moves, but only {'/'.join(sorted(allowed))} {kind}s are named")
+    return out
+
+
 def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, ...]:
     """What ``goal`` leaves unexplained in ``instruction`` (empty: it accounts for every checked word)."""
     sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
@@ -260,8 +288,27 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
         if c and c not in object_colours and (c in place_colours or c not in colours(set(targets))):
             missing.append(f"a {c} selection no object word asks for")
     pairs = set(pairwise(words))
+    missing += _colour_bound(words, graph, sides["moved"])
     if sides["state"] and not any(w.startswith(_STATE_STEMS) for w in words) and not pairs & set(_STATE_PHRASES):
         missing.append("a state condition no open/close word asks for")
     if not sides["state"] and _toggle_request([_spelled(w) for w in tokenize(instruction)], graph):
         missing.append("an open/close request no state condition answers")
     return tuple(dict.fromkeys(missing))
+
+
+def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -> list[str]:
+    """The ``targets`` the instruction names by colour ("the blue tub") or drawer level ("the third
+    drawer from the top"); empty when it names none that way or all of them.  A last narrowing of
+    the decoding grammar, for when neither the greedy answer nor a beam alternative passes."""
+    words = _content_words(instruction, graph)
+    named: set[str] = set()
+    for i, w in enumerate(words):
+        colour = COLOURS.get(w)
+        if colour and _kind_after(words, i) in ("box", "table") and not _excepted(words, i):
+            named |= {n.id for n in graph.nodes if n.colours[:1] == (colour,)
+                      and _CATEGORY_KIND.get(n.category, n.category) == _kind_after(words, i)}
+        level = _drawer_position(words, i)
+        if level:
+            named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}
+    kept = [t for t in targets if t in named]
+    return kept if 0 < len(kept) < len(targets) else []

@@ -4,6 +4,14 @@ The prompt is :func:`robosr.prompts.goals.goal_spec_messages` (instruction + nam
 goes through :class:`robosr.lm.constrained.GrammarDecoder` with ``goal.lark`` narrowed to the scene's
 names, categories and colours, so the reply always parses and names only what exists; grounding then
 checks what the grammar cannot (a state on a box, an empty selection).  Weights load once per process.
+
+The grammar cannot tell a goal that parses from one that says what was asked: a small model copies a
+container's colour onto the objects or forgets a colour.  So the greedy answer is checked against the
+instruction's closed-class words (:mod:`robosr.agents.goalparse.faithful`); when it leaves some
+unexplained, or does not ground, a constrained beam search (``beams``, reading the prompt from the
+greedy pass's cache) offers alternatives, and the best one that grounds and passes is taken; failing
+that, one more greedy pass with the targets narrowed to those the instruction names by colour or
+drawer level; else the greedy answer stands.  Right answers almost always pass, so the search costs nothing on them.
 """
 
 from __future__ import annotations
@@ -58,8 +66,11 @@ class ModelGoalParser:
             ids = ids["input_ids"]
         return list(ids)
 
-    def _inputs(self, instruction: str, graph: SceneGraph) -> tuple[list[int], str | None]:
-        """The prompt's token ids and the decoding grammar (``None`` when unconstrained)."""
+    def _inputs(self, instruction: str, graph: SceneGraph, *,
+                narrow: bool = False) -> tuple[list[int], str | None]:
+        """The prompt's token ids and the decoding grammar (``None`` when unconstrained; ``narrow``: only
+        the targets the instruction names by colour or level, ``None`` if it names none that way)."""
+        from robosr.agents.goalparse.faithful import named_targets
         from robosr.lm.constrained import decoding_grammar
 
         ids = self._prompt_ids(goal_spec_messages(graph, instruction))
@@ -67,6 +78,10 @@ class ModelGoalParser:
             return ids, None
         names = list(dict.fromkeys([*scene_names(graph), *graph.ids]))
         movable, targets, openable = scene_roles(graph)
+        if narrow:
+            targets = named_targets(instruction, graph, targets)
+            if not targets:
+                return ids, None
         return ids, decoding_grammar(names, scene_kinds(graph), scene_colours(graph), movable, targets, openable)
 
     def goal_text(self, instruction: str, graph: SceneGraph, *, full_head: bool = False,
@@ -106,6 +121,14 @@ class ModelGoalParser:
                 cand = from_goal_text(self.name, alt, graph)
                 if cand.goal is not None and not unaccounted(instruction, cand.goal, graph):
                     return dataclasses.replace(cand, detail=f"beam alternative to {text!r}, which {why}")
+            ids, narrowed = self._inputs(instruction, graph, narrow=True)
+            if narrowed is not None:  # last: the targets limited to those the instruction names
+                alt = self.decoder.generate(self.lm.model, ids, narrowed, max_new_tokens=self.cfg.max_new_tokens,
+                                            eos_ids=self.lm.eos_ids, prefix=kept[0] if kept else self.prefix)
+                cand = from_goal_text(self.name, alt, graph)
+                if cand.goal is not None and not unaccounted(instruction, cand.goal, graph):
+                    return dataclasses.replace(cand, detail=f"decoded with the named targets only, as {text!r} "
+                                                            f"and its beam alternatives were found wanting: it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
         return out
