@@ -116,3 +116,10 @@ def test_named_targets_are_those_named_by_colour_or_level(scene) -> None:  # typ
         "short_cabinet/drawer_middle"]
     assert named_targets("put the red cube somewhere", scene, targets) == []  # names none: no narrowing
     assert named_targets("put every cube except the blue ones in the red box", scene, targets) == ["red_box"]
+
+
+def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignore[no-untyped-def]
+    from robosr.agents.goalparse.faithful import named_colours
+
+    assert named_colours("the yellow crate should get the red and the blue cubes", scene) == ["red", "blue"]
+    assert named_colours("put everything in the yellow box", scene) == []

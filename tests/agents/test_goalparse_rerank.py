@@ -68,4 +68,4 @@ def test_an_answer_that_does_not_ground_also_gets_alternatives(graph) -> None:  
 def test_when_no_beam_passes_the_targets_are_narrowed_to_those_named(graph) -> None:  # type: ignore[no-untyped-def]
     dec = _Decoder("blue_cube1 in drawer_low", ["blue_cube1 in blue_box"], narrowed="blue_cube1 in red_box")
     out = _parser(dec).parse("put the blue cube into the red box", graph)
-    assert out.text == "blue_cube1 in red_box" and "named targets" in out.detail
+    assert out.text == "blue_cube1 in red_box" and "named targets and colours" in out.detail

@@ -312,3 +312,11 @@ def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -
             named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}
     kept = [t for t in targets if t in named]
     return kept if 0 < len(kept) < len(targets) else []
+
+
+def named_colours(instruction: str, graph: SceneGraph) -> list[str]:
+    """The colours the instruction gives to objects, not to containers ("the red bin is where the
+    yellow mugs go" -> yellow), in order: the other half of that last narrowing."""
+    words = _content_words(instruction, graph)
+    return list(dict.fromkeys(COLOURS[w] for i, w in enumerate(words)
+                              if w in COLOURS and _kind_after(words, i) not in _TARGET_KINDS))

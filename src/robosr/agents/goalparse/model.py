@@ -11,7 +11,7 @@ instruction's closed-class words (:mod:`robosr.agents.goalparse.faithful`); when
 unexplained, or does not ground, a constrained beam search (``beams``, reading the prompt from the
 greedy pass's cache) offers alternatives, and the best one that grounds and passes is taken; failing
 that, one more greedy pass with the targets narrowed to those the instruction names by colour or
-drawer level; else the greedy answer stands.  Right answers almost always pass, so the search costs nothing on them.
+drawer level and the colours to those it gives to objects; else the greedy answer stands.  Right answers almost always pass, so the search costs nothing on them.
 """
 
 from __future__ import annotations
@@ -69,8 +69,9 @@ class ModelGoalParser:
     def _inputs(self, instruction: str, graph: SceneGraph, *,
                 narrow: bool = False) -> tuple[list[int], str | None]:
         """The prompt's token ids and the decoding grammar (``None`` when unconstrained; ``narrow``: only
-        the targets the instruction names by colour or level, ``None`` if it names none that way)."""
-        from robosr.agents.goalparse.faithful import named_targets
+        the targets the instruction names by colour or level and the colours it gives to objects,
+        ``None`` if it names neither)."""
+        from robosr.agents.goalparse.faithful import named_colours, named_targets
         from robosr.lm.constrained import decoding_grammar
 
         ids = self._prompt_ids(goal_spec_messages(graph, instruction))
@@ -78,11 +79,15 @@ class ModelGoalParser:
             return ids, None
         names = list(dict.fromkeys([*scene_names(graph), *graph.ids]))
         movable, targets, openable = scene_roles(graph)
+        colours = scene_colours(graph)
         if narrow:
-            targets = named_targets(instruction, graph, targets)
-            if not targets:
+            some = [c for c in colours if c in named_colours(instruction, graph)]
+            named = named_targets(instruction, graph, targets)
+            fewer = 0 < len(some) < len(colours)
+            if not named and not fewer:
                 return ids, None
-        return ids, decoding_grammar(names, scene_kinds(graph), scene_colours(graph), movable, targets, openable)
+            targets, colours = named or targets, some if fewer else colours
+        return ids, decoding_grammar(names, scene_kinds(graph), colours, movable, targets, openable)
 
     def goal_text(self, instruction: str, graph: SceneGraph, *, full_head: bool = False,
                   keep: list[PromptPrefix] | None = None) -> str:
@@ -127,7 +132,7 @@ class ModelGoalParser:
                                             eos_ids=self.lm.eos_ids, prefix=kept[0] if kept else self.prefix)
                 cand = from_goal_text(self.name, alt, graph)
                 if cand.goal is not None and not unaccounted(instruction, cand.goal, graph):
-                    return dataclasses.replace(cand, detail=f"decoded with the named targets only, as {text!r} "
+                    return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, as {text!r} "
                                                             f"and its beam alternatives were found wanting: it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
