@@ -14,8 +14,6 @@ therefore not needed.
 from __future__ import annotations
 
 import copy
-import functools
-import inspect
 import json
 import re
 from collections.abc import Sequence
@@ -23,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from robosr.errors import ConfigError
+from robosr.lm.stepper import Stepper, mask_disallowed
 from robosr.world.goal_text import goal_grammar
 
 _RULES_END = "// Keywords end at a word boundary"
@@ -235,7 +234,7 @@ class GrammarDecoder:
             if matcher.is_error():
                 raise ConfigError(f"decoding grammar rejected by llguidance: {matcher.get_error()}")
             bitmask = lt.allocate_token_bitmask(1, self._lltok.vocab_size)
-        step_fn = _Stepper(model, split=matcher is not None and not full_head)
+        step_fn = Stepper(model, split=matcher is not None and not full_head)
         eos = set(eos_ids) | {self._lltok.eos_token}
         out: list[int] = []
         ids = list(prompt_ids)
@@ -279,7 +278,7 @@ class GrammarDecoder:
         computed once so that each :meth:`generate` starting with it pays only for the rest."""
         import torch
 
-        step_fn = _Stepper(model, split=False)
+        step_fn = Stepper(model, split=False)
         with torch.inference_mode():
             step_fn(list(prompt_ids))
         return PromptPrefix(model, tuple(prompt_ids), step_fn.cache)
@@ -298,7 +297,7 @@ class GrammarDecoder:
         if root.is_error():
             raise ConfigError(f"decoding grammar rejected by llguidance: {root.get_error()}")
         eos = set(eos_ids) | {self._lltok.eos_token}
-        step_fn = _Stepper(model, split=True)
+        step_fn = Stepper(model, split=True)
         bitmask = lt.allocate_token_bitmask(beams, self._lltok.vocab_size)
         ids = list(prompt_ids)
         live: list[tuple[list[int], float, Any]] = [([], 0.0, root)]  # tokens, log-probability, matcher
@@ -406,21 +405,9 @@ class GrammarLogitsProcessor:
             self._lt.fill_next_token_bitmask(self.matchers[i], self._bitmask, i)
         idx = torch.tensor(live, dtype=torch.long, device=scores.device)
         sub = scores[idx]  # a copy: masked, then written back
-        _mask_disallowed(sub, self._bitmask[live].to(scores.device), self._vocab)
+        mask_disallowed(sub, self._bitmask[live].to(scores.device), self._vocab)
         scores[idx] = sub
         return scores
-
-
-def _mask_disallowed(logits: Any, bitmask: Any, vocab: int) -> None:
-    """Set, in place, the logits of the tokens each bitmask row forbids to -inf; so too every logit
-    past the tokenizer's ``vocab`` (a model's embedding may be padded beyond it)."""
-    import llguidance.torch as lt
-
-    width = min(logits.shape[-1], vocab)
-    view = logits[:, :width]
-    lt.apply_token_bitmask_inplace(view, bitmask)
-    if logits.shape[-1] > width:
-        logits[:, width:] = float("-inf")
 
 
 @dataclass(frozen=True)
@@ -430,86 +417,3 @@ class PromptPrefix:
     model: Any
     ids: tuple[int, ...]
     cache: Any
-
-
-# Causal LMs whose logits are exactly ``lm_head(last hidden state)`` (no soft-capping or scaling), so
-# scoring a subset of the head's rows gives those tokens' logits.
-_PLAIN_HEAD_MODELS = frozenset({"llama", "mistral", "qwen2", "qwen3"})
-
-
-def _cache_keyword(model: Any) -> str:
-    """transformers renamed ``past_key_values`` to ``cache`` within 5.x: the one this model's forward takes."""
-    params = inspect.signature(model.forward).parameters
-    return "cache" if "cache" in params else "past_key_values"
-
-
-class _Stepper:
-    """Incremental forward passes of one sequence: the last position's hidden state (``split``: the
-    decoder alone; the output head is applied to the rows the grammar allows) or its logits."""
-
-    def __init__(self, model: Any, split: bool) -> None:
-        import torch
-
-        head = model.get_output_embeddings() if hasattr(model, "get_output_embeddings") else None
-        self.split = (split and getattr(getattr(model, "config", None), "model_type", "") in _PLAIN_HEAD_MODELS
-                      and type(head) is torch.nn.Linear and head.bias is None and hasattr(model, "get_decoder"))
-        self.net = model.get_decoder() if self.split else model
-        self.head: Any = head
-        self.kw = _cache_keyword(self.net)
-        self.cache: Any = None
-
-    def __call__(self, ids: list[int]) -> Any:
-        import torch
-
-        kw: dict[str, Any] = {"use_cache": True}
-        if self.cache is not None:
-            kw[self.kw] = self.cache
-        if not self.split:
-            kw["logits_to_keep"] = 1
-        res = self.net(input_ids=torch.tensor([ids], dtype=torch.long), **kw)
-        self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
-        return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
-
-    def batch(self, tokens: list[int]) -> Any:
-        """One token for each of a batch of sequences sharing the cache's length: their last states."""
-        import torch
-
-        kw: dict[str, Any] = {"use_cache": True, self.kw: self.cache}
-        if not self.split:
-            kw["logits_to_keep"] = 1
-        res = self.net(input_ids=torch.tensor([[t] for t in tokens], dtype=torch.long), **kw)
-        self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
-        return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
-
-    def allowed_logprobs(self, state: Any, bits: Any, vocab: int) -> tuple[Any, Any]:
-        """The tokens set in bitmask row ``bits`` and their log-probabilities renormalised over them."""
-        import torch
-
-        allowed = torch.nonzero(((bits.unsqueeze(-1) >> _bit_shifts()) & 1).flatten()).flatten()
-        allowed = allowed[allowed < min(int(self.head.weight.shape[0]) if self.split else state.shape[-1], vocab)]
-        logits = state[0] @ self.head.weight[allowed].T if self.split else state[0, allowed]
-        return allowed, torch.log_softmax(logits.float(), dim=-1)
-
-    def logits(self, state: Any) -> Any:
-        return (state @ self.head.weight.T if self.split else state).float()
-
-    def best_allowed(self, state: Any, bits: Any, vocab: int) -> int:
-        """The highest-scoring token among those set in the llguidance bitmask row ``bits``."""
-        import torch
-
-        if not self.split:  # every logit, the forbidden ones masked to -inf
-            logits = state.float()
-            _mask_disallowed(logits, bits.unsqueeze(0), vocab)
-            return int(torch.argmax(logits, dim=-1))
-        allowed = torch.nonzero(((bits.unsqueeze(-1) >> _bit_shifts()) & 1).flatten()).flatten()
-        allowed = allowed[allowed < min(self.head.weight.shape[0], vocab)]
-        if allowed.numel() == 0:  # pragma: no cover - llguidance always allows EOS or a token
-            return int(torch.argmax(self.logits(state), dim=-1))
-        return int(allowed[int(torch.argmax(state[0] @ self.head.weight[allowed].T))])
-
-
-@functools.cache
-def _bit_shifts() -> Any:
-    import torch
-
-    return torch.arange(32, dtype=torch.int32)

@@ -13,7 +13,8 @@ check can, from closed-class words only (no scene names, no sentence patterns):
 - a colour word on a container ("the blue tray") must be a target's colour, one on an object ("the red
   cups") a colour of what moves, and one after an exclusion ("but not the red ones") must not be the
   colour of anything moved;
-- a selector's colour (``every blue mug``) must be a colour the instruction gives to objects, and
+- a selector's colour (``every blue mug``) must be one the instruction gives to objects, or match its
+  target's when the instruction gives that colour to no container ("the box of its colour"); and
   where every mention of a kind has colours ("the red blocks"), what moves of it must have them;
 - a drawer picked by level ("the top drawer", "the third drawer from the bottom") must be in the goal;
 - a state condition (``drawer_low closed``) needs an open/close word in the instruction, and an
