@@ -30,7 +30,8 @@ def _parser(decoder: _Decoder, beams: int = 4) -> ModelGoalParser:
     p.decoder = decoder  # type: ignore[assignment]
     p.prefix = None
     p.lm = type("LM", (), {"model": None, "eos_ids": ()})()  # type: ignore[assignment]
-    p._inputs = lambda instruction, graph, narrow=False: ([1, 2, 3], "narrowed" if narrow else "grammar")  # type: ignore[method-assign]
+    p._prompt = lambda instruction, graph: [1, 2, 3]  # type: ignore[method-assign]
+    p._grammar = lambda instruction, graph, narrow=False: "narrowed" if narrow else "grammar"  # type: ignore[method-assign]
     return p
 
 

@@ -239,11 +239,7 @@ class GrammarDecoder:
         out: list[int] = []
         ids = list(prompt_ids)
         with torch.inference_mode():
-            if prefix is not None and prefix.model is model and len(ids) > len(prefix.ids) \
-                    and tuple(ids[:len(prefix.ids)]) == prefix.ids:
-                step_fn.cache = copy.deepcopy(prefix.cache)  # the forward passes extend it in place
-                ids = ids[len(prefix.ids):]
-            hidden = step_fn(ids)
+            hidden = step_fn(_resume(step_fn, model, ids, prefix))
             for _ in range(max_new_tokens):
                 if matcher is not None and bitmask is not None:
                     lt.fill_next_token_bitmask(matcher, bitmask, 0)
@@ -303,11 +299,7 @@ class GrammarDecoder:
         live: list[tuple[list[int], float, Any]] = [([], 0.0, root)]  # tokens, log-probability, matcher
         done: list[tuple[list[int], float]] = []
         with torch.inference_mode():
-            if prefix is not None and prefix.model is model and len(ids) > len(prefix.ids) \
-                    and tuple(ids[:len(prefix.ids)]) == prefix.ids:
-                step_fn.cache = copy.deepcopy(prefix.cache)
-                ids = ids[len(prefix.ids):]
-            states = step_fn(ids)
+            states = step_fn(_resume(step_fn, model, ids, prefix))
             for _ in range(max_new_tokens):
                 cands = []
                 for i, (_, score, m) in enumerate(live):
@@ -408,6 +400,16 @@ class GrammarLogitsProcessor:
         mask_disallowed(sub, self._bitmask[live].to(scores.device), self._vocab)
         scores[idx] = sub
         return scores
+
+
+def _resume(step_fn: Stepper, model: Any, ids: list[int], prefix: PromptPrefix | None) -> list[int]:
+    """The ids still to read: when ``ids`` starts with ``prefix`` (under ``model``), its keys and values are
+    copied into ``step_fn`` (the forward passes extend them in place) and only the rest is returned."""
+    if prefix is not None and prefix.model is model and len(ids) > len(prefix.ids) \
+            and tuple(ids[:len(prefix.ids)]) == prefix.ids:
+        step_fn.cache = copy.deepcopy(prefix.cache)
+        return ids[len(prefix.ids):]
+    return ids
 
 
 @dataclass(frozen=True)

@@ -50,34 +50,39 @@ class Stepper:
         self.cache: Any = None
 
     def __call__(self, ids: list[int]) -> Any:
+        """``ids`` appended to the one sequence: the last position's state."""
         import torch
 
-        kw: dict[str, Any] = {"use_cache": True}
-        if self.cache is not None:
-            kw[self.kw] = self.cache
-        if not self.split:
-            kw["logits_to_keep"] = 1
-        res = self.net(input_ids=torch.tensor([ids], dtype=torch.long), **kw)
-        self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
-        return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
+        return self._forward(torch.tensor([ids], dtype=torch.long))
 
     def batch(self, tokens: list[int]) -> Any:
         """One token for each of a batch of sequences sharing the cache's length: their last states."""
         import torch
 
-        kw: dict[str, Any] = {"use_cache": True, self.kw: self.cache}
+        return self._forward(torch.tensor([[t] for t in tokens], dtype=torch.long))
+
+    def _forward(self, input_ids: Any) -> Any:
+        kw: dict[str, Any] = {"use_cache": True}
+        if self.cache is not None:
+            kw[self.kw] = self.cache
         if not self.split:
             kw["logits_to_keep"] = 1
-        res = self.net(input_ids=torch.tensor([[t] for t in tokens], dtype=torch.long), **kw)
+        res = self.net(input_ids=input_ids, **kw)
         self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
         return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
+
+    def _allowed(self, state: Any, bits: Any, vocab: int) -> Any:
+        """The token ids set in bitmask row ``bits`` that the head (or ``state``'s logits) and ``vocab`` cover."""
+        import torch
+
+        allowed = torch.nonzero(((bits.unsqueeze(-1) >> bit_shifts()) & 1).flatten()).flatten()
+        return allowed[allowed < min(int(self.head.weight.shape[0]) if self.split else state.shape[-1], vocab)]
 
     def allowed_logprobs(self, state: Any, bits: Any, vocab: int) -> tuple[Any, Any]:
         """The tokens set in bitmask row ``bits`` and their log-probabilities renormalised over them."""
         import torch
 
-        allowed = torch.nonzero(((bits.unsqueeze(-1) >> bit_shifts()) & 1).flatten()).flatten()
-        allowed = allowed[allowed < min(int(self.head.weight.shape[0]) if self.split else state.shape[-1], vocab)]
+        allowed = self._allowed(state, bits, vocab)
         logits = state[0] @ self.head.weight[allowed].T if self.split else state[0, allowed]
         return allowed, torch.log_softmax(logits.float(), dim=-1)
 
@@ -92,8 +97,7 @@ class Stepper:
             logits = state.float()
             mask_disallowed(logits, bits.unsqueeze(0), vocab)
             return int(torch.argmax(logits, dim=-1))
-        allowed = torch.nonzero(((bits.unsqueeze(-1) >> bit_shifts()) & 1).flatten()).flatten()
-        allowed = allowed[allowed < min(self.head.weight.shape[0], vocab)]
+        allowed = self._allowed(state, bits, vocab)
         if allowed.numel() == 0:  # pragma: no cover - llguidance always allows EOS or a token
             return int(torch.argmax(self.logits(state), dim=-1))
         return int(allowed[int(torch.argmax(state[0] @ self.head.weight[allowed].T))])

@@ -42,7 +42,7 @@ from robosr.agents.interpreter.lexicon import (
     tokenize,
 )
 from robosr.errors import GoalError
-from robosr.schema.graph import SceneGraph
+from robosr.schema.graph import Node, SceneGraph
 from robosr.world.goals import AnyOf, Assignment, Goal, HasState, Located, NotLocated, Selector, Subject
 
 _STATE_STEMS = ("open", "clos", "shut", "unclos", "unshut")
@@ -54,6 +54,11 @@ _TARGET_KINDS = frozenset({"box", "drawer", "cabinet", "table"})  # never moved:
 _EXCEPT = frozenset({"except", "excluding", "exclude", "apart", "than", "not", "without"})
 _ORDINALS = {"first": 1, "1st": 1, "second": 2, "2nd": 2, "third": 3, "3rd": 3}
 _LEVELS = ("low", "middle", "high")  # drawers, bottom to top
+
+
+def _kind_of(node: Node) -> str:
+    """A node's category under the lexicon's kind names (a lidded box is a box)."""
+    return _CATEGORY_KIND.get(node.category, node.category)
 
 
 def _selectors(goal: Goal) -> Iterator[tuple[Selector, tuple[str, ...]]]:
@@ -73,12 +78,12 @@ def _sides(goal: Goal, graph: SceneGraph, out: dict[str, set[str]]) -> None:
     about, exclusions included), ``target`` (where things go or must not go), ``source`` (where a
     selector picks from: "the cubes in the red box"), ``state``."""
     def subject(s: Subject, positive: bool) -> None:
-        names = {s} if isinstance(s, str) else set(s.resolve(graph)) | set(s.exclude)
-        out["subject"].update(names)
+        picked = {s} if isinstance(s, str) else set(s.resolve(graph))
+        out["subject"].update(picked, () if isinstance(s, str) else s.exclude)
         if isinstance(s, Selector) and s.located:
             out["source"].add(s.located[1])
         if positive:
-            out["moved"].update({s} if isinstance(s, str) else s.resolve(graph))
+            out["moved"].update(picked)
 
     for c in goal.conditions:
         if isinstance(c, Located | NotLocated):
@@ -217,8 +222,7 @@ def _colour_bound(words: list[str], graph: SceneGraph, moved: set[str]) -> list[
         if not all(sets):
             continue
         allowed = set().union(*sets)
-        stray = sorted(n for n in moved if n in graph and _CATEGORY_KIND.get(graph.node(n).category,
-                       graph.node(n).category) == kind and not set(graph.node(n).colours) & allowed)
+        stray = sorted(n for n in moved if n in graph and _kind_of(graph.node(n)) == kind and not set(graph.node(n).colours) & allowed)
         if stray:
             out.append(f"{', '.join(stray)} moves, but only {'/'.join(sorted(allowed))} {kind}s are named")
     return out
@@ -241,13 +245,12 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
     target_colours = colours(sides["target"] | sides["source"])
     all_colours = subject_colours | target_colours | colours(sides["state"])
     moved_single = {graph.node(n).colours[0] for n in sides["moved"] if len(graph.node(n).colours) == 1}
-    kinds = {_CATEGORY_KIND.get(graph.node(n).category, graph.node(n).category)
-             for side in sides.values() for n in side if n in graph}
+    kinds = {_kind_of(graph.node(n)) for side in sides.values() for n in side if n in graph}
     places = {m for n in sides["target"] | sides["source"] | sides["state"] if n in graph
               for m in (n, graph.parent_of(n), *graph.parts_of(n)) if m}  # "the cabinet's drawer": both
-    place_kinds = {_CATEGORY_KIND.get(graph.node(n).category, graph.node(n).category) for n in places}
-    present_places = {_CATEGORY_KIND.get(n.category, n.category) for n in graph.nodes}
-    present = {_CATEGORY_KIND.get(n.category, n.category) for n in graph.nodes if n.affordances.movable}
+    place_kinds = {_kind_of(graph.node(n)) for n in places}
+    present_places = {_kind_of(n) for n in graph.nodes}
+    present = {_kind_of(n) for n in graph.nodes if n.affordances.movable}
     words = _content_words(instruction, graph)
     missing: list[str] = []
     object_colours: set[str] = set()  # colours the instruction gives to what moves ...
@@ -262,7 +265,7 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
                     missing.append(f"{w!r} objects are excluded but moved")
                 head = _excluded_from(words, i)
                 rest = {n.id for n in graph.nodes if n.affordances.movable and n.colours != (colour,)
-                        and (head == "item" or _CATEGORY_KIND.get(n.category, n.category) == head)}
+                        and (head == "item" or _kind_of(n) == head)}
                 if head and not rest <= sides["moved"]:  # ... and all the others are
                     missing.append(f"not all the {head}s but the {w} ones move")
             elif colour not in all_colours:
@@ -304,10 +307,9 @@ def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -
     words = _content_words(instruction, graph)
     named: set[str] = set()
     for i, w in enumerate(words):
-        colour = COLOURS.get(w)
-        if colour and _kind_after(words, i) in ("box", "table") and not _excepted(words, i):
-            named |= {n.id for n in graph.nodes if n.colours[:1] == (colour,)
-                      and _CATEGORY_KIND.get(n.category, n.category) == _kind_after(words, i)}
+        colour, kind = COLOURS.get(w), _kind_after(words, i)
+        if colour and kind in ("box", "table") and not _excepted(words, i):
+            named |= {n.id for n in graph.nodes if n.colours[:1] == (colour,) and _kind_of(n) == kind}
         level = _drawer_position(words, i)
         if level:
             named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}

@@ -66,74 +66,81 @@ class ModelGoalParser:
             ids = ids["input_ids"]
         return list(ids)
 
-    def _inputs(self, instruction: str, graph: SceneGraph, *,
-                narrow: bool = False) -> tuple[list[int], str | None]:
-        """The prompt's token ids and the decoding grammar (``None`` when unconstrained; ``narrow``: only
-        the targets the instruction names by colour or level and the colours it gives to objects,
-        ``None`` if it names neither)."""
+    def _prompt(self, instruction: str, graph: SceneGraph) -> list[int]:
+        return self._prompt_ids(goal_spec_messages(graph, instruction))
+
+    def _grammar(self, instruction: str, graph: SceneGraph, *, narrow: bool = False) -> str | None:
+        """The decoding grammar (``None`` when unconstrained; ``narrow``: only the targets the instruction
+        names by colour or level and the colours it gives to objects, ``None`` if it names neither)."""
         from robosr.agents.goalparse.faithful import named_colours, named_targets
         from robosr.lm.constrained import decoding_grammar
 
-        ids = self._prompt_ids(goal_spec_messages(graph, instruction))
         if not self.cfg.constrained:
-            return ids, None
+            return None
         names = list(dict.fromkeys([*scene_names(graph), *graph.ids]))
         movable, targets, openable = scene_roles(graph)
         colours = scene_colours(graph)
         if narrow:
-            some = [c for c in colours if c in named_colours(instruction, graph)]
+            given = set(named_colours(instruction, graph))
+            some = [c for c in colours if c in given]
             named = named_targets(instruction, graph, targets)
             fewer = 0 < len(some) < len(colours)
             if not named and not fewer:
-                return ids, None
+                return None
             targets, colours = named or targets, some if fewer else colours
-        return ids, decoding_grammar(names, scene_kinds(graph), colours, movable, targets, openable)
+        return decoding_grammar(names, scene_kinds(graph), colours, movable, targets, openable)
 
-    def goal_text(self, instruction: str, graph: SceneGraph, *, full_head: bool = False,
-                  keep: list[PromptPrefix] | None = None) -> str:
+    def goal_text(self, instruction: str, graph: SceneGraph, *, full_head: bool = False) -> str:
         """The greedy goal text; ``full_head`` scores every token, not only those the grammar allows
         (the same answer, slower: for checking and timing that shortcut).  ``self.prefix = None`` turns
-        off the cached prompt opening likewise.  ``keep``: as :meth:`GrammarDecoder.generate`'s."""
-        ids, grammar = self._inputs(instruction, graph)
-        return self.decoder.generate(self.lm.model, ids, grammar, max_new_tokens=self.cfg.max_new_tokens,
-                                      eos_ids=self.lm.eos_ids, prefix=self.prefix, full_head=full_head, keep=keep)
+        off the cached prompt opening likewise."""
+        return self.decoder.generate(self.lm.model, self._prompt(instruction, graph), self._grammar(instruction, graph),
+                                      max_new_tokens=self.cfg.max_new_tokens, eos_ids=self.lm.eos_ids,
+                                      prefix=self.prefix, full_head=full_head)
 
-    def alternatives(self, instruction: str, graph: SceneGraph,
-                     prefix: PromptPrefix | None = None) -> list[tuple[str, float]]:
-        """The ``beams`` best goal texts by constrained beam search, with their scores, best first
-        (``prefix``: the prompt's keys and values, if the greedy decode kept them)."""
-        ids, grammar = self._inputs(instruction, graph)
+    def alternatives(self, instruction: str, graph: SceneGraph) -> list[tuple[str, float]]:
+        """The ``beams`` best goal texts by constrained beam search, with their scores, best first."""
+        grammar = self._grammar(instruction, graph)
         if grammar is None:
             return []
-        return self.decoder.nbest(self.lm.model, ids, grammar, beams=self.cfg.beams, prefix=prefix or self.prefix,
-                                  max_new_tokens=self.cfg.max_new_tokens, eos_ids=self.lm.eos_ids)
+        return self.decoder.nbest(self.lm.model, self._prompt(instruction, graph), grammar, beams=self.cfg.beams,
+                                  prefix=self.prefix, max_new_tokens=self.cfg.max_new_tokens, eos_ids=self.lm.eos_ids)
 
     def parse(self, instruction: str, graph: SceneGraph) -> GoalParse:
         """The greedy answer; when it does not ground or leaves instruction words unexplained
         (:func:`~robosr.agents.goalparse.faithful.unaccounted`), the best beam alternative that
-        grounds and explains them, else the greedy answer as it was."""
+        grounds and explains them, then a greedy pass under the narrowed grammar, else the greedy
+        answer as it was.  The prompt and grammar are built once; the beams and the narrowed pass
+        reuse the greedy pass's keys and values of the prompt."""
         from robosr.agents.goalparse.faithful import unaccounted
 
+        def passing(alt: str) -> GoalParse | None:
+            cand = from_goal_text(self.name, alt, graph)
+            return cand if cand.goal is not None and not unaccounted(instruction, cand.goal, graph) else None
+
         try:
+            ids, grammar = self._prompt(instruction, graph), self._grammar(instruction, graph)
             kept: list[PromptPrefix] = []
-            text = self.goal_text(instruction, graph, keep=kept)
+            text = self.decoder.generate(self.lm.model, ids, grammar, max_new_tokens=self.cfg.max_new_tokens,
+                                          eos_ids=self.lm.eos_ids, prefix=self.prefix, keep=kept)
             out = from_goal_text(self.name, text, graph)
             missing = unaccounted(instruction, out.goal, graph) if out.goal is not None else ()
-            if (out.ok and not missing) or self.cfg.beams < 2 or not self.cfg.constrained:
+            if (out.ok and not missing) or self.cfg.beams < 2 or grammar is None:
                 return out
             why = f"left {', '.join(missing)} unexplained" if out.ok else f"does not ground ({out.detail})"
-            for alt, _score in self.alternatives(instruction, graph, kept[0] if kept else None):
-                cand = from_goal_text(self.name, alt, graph)
-                if cand.goal is not None and not unaccounted(instruction, cand.goal, graph):
+            prompt = kept[0] if kept else self.prefix
+            for alt, _score in self.decoder.nbest(self.lm.model, ids, grammar, beams=self.cfg.beams, prefix=prompt,
+                                                  max_new_tokens=self.cfg.max_new_tokens, eos_ids=self.lm.eos_ids):
+                if (cand := passing(alt)) is not None:
                     return dataclasses.replace(cand, detail=f"beam alternative to {text!r}, which {why}")
-            ids, narrowed = self._inputs(instruction, graph, narrow=True)
-            if narrowed is not None:  # last: the targets limited to those the instruction names
+            narrowed = self._grammar(instruction, graph, narrow=True)
+            if narrowed is not None:  # last: the targets and colours limited to those the instruction names
                 alt = self.decoder.generate(self.lm.model, ids, narrowed, max_new_tokens=self.cfg.max_new_tokens,
-                                            eos_ids=self.lm.eos_ids, prefix=kept[0] if kept else self.prefix)
-                cand = from_goal_text(self.name, alt, graph)
-                if cand.goal is not None and not unaccounted(instruction, cand.goal, graph):
-                    return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, as {text!r} "
-                                                            f"and its beam alternatives were found wanting: it {why}")
+                                            eos_ids=self.lm.eos_ids, prefix=prompt)
+                if (cand := passing(alt)) is not None:
+                    return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, as "
+                                                            f"{text!r} and its beam alternatives were found wanting: "
+                                                            f"it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
         return out
