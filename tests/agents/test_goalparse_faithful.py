@@ -60,6 +60,12 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     # ... and what it leaves in must
     ("put all the cubes other than the yellow ones into the blue box", "{red_cube1, blue_cube1} in blue_box",
      "red_cube1 in blue_box"),
+    # a plural means all of them: "the cubes" is not one cube by name
+    ("put the cubes into the red box", "every cube in red_box", "red_cube1 in red_box"),
+    ("move the mugs and the cubes to the blue box", "every cube/mug in blue_box", "every mug in blue_box"),
+    # where things go to boxes and drawers both, each place must be spoken of
+    ("put the cubes into the top drawer", "every cube in drawer_high",
+     "red_cube1 in drawer_high\n{blue_cube1, yellow_cube1} in yellow_box"),
     # small typos (neighbouring letters swapped) still count as the word
     ("put the bleu cube into the red box", "blue_cube1 in red_box", "red_cube1 in red_box"),
     ("put the red mug into the top drawer and clsoe it", "red_mug1 in drawer_high\ndrawer_high closed",
@@ -77,6 +83,22 @@ def test_exclusions_may_be_answered_by_names_and_rhetorical_negation_is_no_exclu
     assert _check("why don't you put the red mug in the yellow box?", "red_mug1 in yellow_box", scene) == ()
     assert _check("pull out the middle drawer", "drawer_middle open", scene) == ()
     assert _check("put the red cube into the open drawer", "red_cube1 in drawer_low", scene) == ()  # an adjective
+
+
+@pytest.mark.parametrize(("instruction", "goal"), [
+    ("put two of the cubes into the red box", "{red_cube1, blue_cube1} in red_box"),  # a number
+    ("put some cubes into the red box", "red_cube1 in red_box"),  # a vague quantity
+    ("put the cubes that are red into the blue box", "red_cube1 in blue_box"),  # restricted after the noun
+    ("see the cubes? put the red ones into the blue box", "red_cube1 in blue_box"),  # "ones" takes the kind up
+    ("put the red cubes and mugs into the blue box", "{red_cube1, red_mug1} in blue_box"),  # are the mugs red?
+    ("put the cubes into the box of their colour", "red_cube1 in red_box"),  # no box of theirs: they stay
+    ("put all cubes except the red one into the blue box", "{blue_cube1, yellow_cube1} in blue_box"),
+    # a box named only by its colour and a noun the lexicon does not know
+    ("put the red cube in the top drawer and the blue cube in the blue tub",
+     "red_cube1 in drawer_high\nblue_cube1 in blue_box"),
+])
+def test_plurals_and_places_are_not_overread(scene, instruction: str, goal: str) -> None:  # type: ignore[no-untyped-def]
+    assert _check(instruction, goal, scene) == ()
 
 
 def test_words_inside_an_asset_phrase_are_not_kind_words() -> None:

@@ -13,15 +13,16 @@ from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 
 
 class _Decoder:
-    def __init__(self, greedy: str, beams: list[str], narrowed: str = "") -> None:
+    def __init__(self, greedy: str, beams: list[str], narrowed: str = "", narrowed_beams: tuple[str, ...] = ()) -> None:
         self.greedy, self.beams, self.narrowed, self.nbest_calls = greedy, beams, narrowed, 0
+        self.narrowed_beams = list(narrowed_beams)
 
     def generate(self, model: Any, ids: Any, grammar: str, *a: Any, keep: list | None = None, **k: Any) -> str:
         return self.narrowed if grammar == "narrowed" else self.greedy
 
-    def nbest(self, *a: Any, **k: Any) -> list[tuple[str, float]]:
+    def nbest(self, model: Any, ids: Any, grammar: str, *a: Any, **k: Any) -> list[tuple[str, float]]:
         self.nbest_calls += 1
-        return [(b, -0.1 * i) for i, b in enumerate(self.beams)]
+        return [(b, -0.1 * i) for i, b in enumerate(self.narrowed_beams if grammar == "narrowed" else self.beams)]
 
 
 def _parser(decoder: _Decoder, beams: int = 4) -> ModelGoalParser:
@@ -54,7 +55,8 @@ def test_a_right_greedy_answer_costs_no_beam_search_and_no_passing_alternative_k
     assert dec.nbest_calls == 0
     dec = _Decoder("red_cube1 in red_box", ["yellow_cube1 in red_box"])
     out = _parser(dec).parse("put the blue cube into the red box", graph)
-    assert out.text == "red_cube1 in red_box" and out.detail == "" and dec.nbest_calls == 1
+    assert out.text == "red_cube1 in red_box" and out.detail == ""
+    assert dec.nbest_calls == 2  # the beams, then the narrowed grammar's beams: none passed
     off = _Decoder("red_cube1 in red_box", ["blue_cube1 in red_box"])
     assert _parser(off, beams=1).parse("put the blue cube into the red box", graph).text == "red_cube1 in red_box"
     assert off.nbest_calls == 0
@@ -70,3 +72,26 @@ def test_when_no_beam_passes_the_targets_are_narrowed_to_those_named(graph) -> N
     dec = _Decoder("blue_cube1 in drawer_low", ["blue_cube1 in blue_box"], narrowed="blue_cube1 in red_box")
     out = _parser(dec).parse("put the blue cube into the red box", graph)
     assert out.text == "blue_cube1 in red_box" and "named targets and colours" in out.detail
+
+
+def test_the_narrowed_grammar_gets_its_own_beams_when_its_greedy_answer_fails(graph) -> None:  # type: ignore[no-untyped-def]
+    dec = _Decoder("blue_cube1 in drawer_low", ["blue_cube1 in blue_box"], narrowed="red_cube1 in red_box",
+                   narrowed_beams=("red_cube1 in red_box", "blue_cube1 in red_box"))
+    out = _parser(dec).parse("put the blue cube into the red box", graph)
+    assert out.text == "blue_cube1 in red_box" and "named targets and colours" in out.detail
+    assert dec.nbest_calls == 2
+
+
+def test_the_narrowed_grammar_keeps_the_named_targets_colours_and_what_has_them(graph) -> None:  # type: ignore[no-untyped-def]
+    pytest.importorskip("llguidance")
+    from tests.lm.grammar_helpers import accepts
+
+    p = object.__new__(ModelGoalParser)
+    p.cfg = ModelGoalParserConfig()
+    ins = "The blue crate is where the yellow cups belong; put them there."
+    g = p._grammar(ins, graph, narrow=True)
+    assert g is not None and accepts(g, "every yellow mug in blue_box") and accepts(g, "yellow_mug1 in blue_box")
+    for wrong in ("every blue mug in blue_box", "blue_mug1 in blue_box", "yellow_mug1 in yellow_box"):
+        assert not accepts(g, wrong), wrong
+    assert accepts(p._grammar(ins, graph), "blue_mug1 in yellow_box")  # the full grammar takes them all
+    assert p._grammar("put the mugs away", graph, narrow=True) is None  # nothing named: nothing to narrow

@@ -27,3 +27,15 @@ def accepts(grammar: str, text: str) -> bool:
     m = llguidance.LLMatcher(ll, llguidance.LLMatcher.grammar_from_lark(grammar))
     assert not m.is_error(), m.get_error()
     return all(m.consume_token(t) for t in tok.encode(text, add_special_tokens=False)) and m.is_accepting()
+
+
+def tiny_llama(vocab: int) -> Any:
+    """A 2-layer Llama with tied embeddings, the same weights on every call (seeded)."""
+    import torch
+    from transformers import LlamaConfig, LlamaForCausalLM
+
+    torch.manual_seed(0)
+    cfg = LlamaConfig(vocab_size=vocab, hidden_size=32, intermediate_size=64, num_hidden_layers=2,
+                      num_attention_heads=4, num_key_value_heads=2, tie_word_embeddings=True,
+                      initializer_range=0.3)  # large weights: varied choices, not the first allowed token
+    return LlamaForCausalLM(cfg).eval()

@@ -10,7 +10,7 @@ pytest.importorskip("transformers")
 from robosr.data.goal_spec import samples
 from robosr.lm.constrained import decoding_grammar
 from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
-from tests.lm.grammar_helpers import accepts, tokenizer
+from tests.lm.grammar_helpers import accepts, tiny_llama, tokenizer
 
 
 def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
@@ -39,24 +39,13 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     assert not accepts(roles, f"{cube} open")
 
 
-def _tiny_llama(vocab: int):  # type: ignore[no-untyped-def]
-    import torch
-    from transformers import LlamaConfig, LlamaForCausalLM
-
-    torch.manual_seed(0)
-    cfg = LlamaConfig(vocab_size=vocab, hidden_size=32, intermediate_size=64, num_hidden_layers=2,
-                      num_attention_heads=4, num_key_value_heads=2, tie_word_embeddings=True,
-                      initializer_range=0.3)  # large weights: varied choices, not the first allowed token
-    return LlamaForCausalLM(cfg).eval()
-
-
 def test_decoding_shortcuts_choose_the_same_tokens_as_the_full_model() -> None:
     """Scoring only the allowed rows of the output head, and reusing a prompt opening's keys and
     values, are exact: the same text as full logits over the whole prompt, and in the grammar."""
     from robosr.lm.constrained import GrammarDecoder
 
     tok, _ = tokenizer()
-    model = _tiny_llama(len(tok))
+    model = tiny_llama(len(tok))
     dec = GrammarDecoder(tok)
     opening = tok.encode("Names: ", add_special_tokens=False)
     prefix = dec.prompt_prefix(model, opening)
@@ -79,7 +68,7 @@ def test_beam_alternatives_are_grammatical_and_ranked() -> None:
     from robosr.lm.constrained import GrammarDecoder
 
     tok, _ = tokenizer()
-    model = _tiny_llama(len(tok))
+    model = tiny_llama(len(tok))
     dec = GrammarDecoder(tok)
     s = next(iter(samples(1, 5)))
     g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))

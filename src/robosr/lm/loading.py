@@ -31,9 +31,9 @@ def check_quantize(quantize: str, where: str) -> None:
 def load_lm(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0, quantize: str = "") -> LoadedLM:
     """``base`` may be ``pkg:NAME``; with ``gguf_file`` the weights are de-quantised by transformers.
 
-    ``quantize="int8"``: after the adapter merge, every ``Linear`` gets int8 weights with dynamic
-    activation scales (torch's ``quantize_dynamic``): a quarter of the bytes read per decoded token,
-    which is what bounds CPU decoding.  ``""`` keeps float32.
+    ``quantize="int8"``: after the adapter merge, every ``Linear`` of the decoder gets int8 weights,
+    one scale per output channel, with dynamic activation scales (torch's ``quantize_dynamic``): a
+    quarter of the bytes read per decoded token, which is what bounds CPU decoding.  ``""`` keeps float32.
     """
     check_quantize(quantize, "load_lm")
     import torch
@@ -59,9 +59,30 @@ def load_lm(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0,
 
         model = PeftModel.from_pretrained(model, adapter).merge_and_unload()
     if quantize == "int8":
-        model = torch.ao.quantization.quantize_dynamic(model.eval(), {torch.nn.Linear}, dtype=torch.qint8)
+        model = quantize_int8(model.eval())
     eos = [i for t in ("<|im_end|>", "<|endoftext|>") if isinstance(i := tok.convert_tokens_to_ids(t), int)
            and i >= 0 and i != tok.unk_token_id]
     if tok.eos_token_id is not None:
         eos.append(int(tok.eos_token_id))
     return LoadedLM(model.eval(), tok, tuple(dict.fromkeys(eos)))
+
+
+def quantize_int8(model: Any) -> Any:
+    """int8 ``Linear`` weights with per-channel scales in the decoder; the output head stays float32.
+
+    Per-channel, because one scale per matrix (torch's default) loses the small rows of a 135M model's
+    projections; the head, because under a grammar the decoders score only its allowed rows
+    (:class:`robosr.lm.stepper.Stepper`), which a quantised head would not let them do.
+    """
+    import warnings
+
+    import torch
+    from torch.ao.quantization import per_channel_dynamic_qconfig, quantize_dynamic
+
+    decoder = model.get_decoder() if hasattr(model, "get_decoder") else None
+    with warnings.catch_warnings():  # torch.ao's eager quantisation warns that it moves to torchao
+        warnings.simplefilter("ignore")
+        if decoder is None:
+            return quantize_dynamic(model, {torch.nn.Linear: per_channel_dynamic_qconfig}, dtype=torch.qint8)
+        quantize_dynamic(decoder, {torch.nn.Linear: per_channel_dynamic_qconfig}, dtype=torch.qint8, inplace=True)
+    return model

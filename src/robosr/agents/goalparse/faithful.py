@@ -17,6 +17,9 @@ check can, from closed-class words only (no scene names, no sentence patterns):
   target's when the instruction gives that colour to no container ("the box of its colour"); and
   where every mention of a kind has colours ("the red blocks"), what moves of it must have them;
 - a drawer picked by level ("the top drawer", "the third drawer from the bottom") must be in the goal;
+- a plural means all of them ("the blue blocks" is every blue cube, not one by name), unless a number,
+  a partitive, a vague quantity, an exclusion or a restriction after the noun says otherwise;
+- where the goal sends things to places of two kinds (boxes and drawers), each must be spoken of;
 - a state condition (``drawer_low closed``) needs an open/close word in the instruction, and an
   open/close request ("and close it afterwards") needs a state condition.
 
@@ -32,12 +35,15 @@ from collections.abc import Iterator, Sequence
 from itertools import pairwise
 
 from robosr.agents.interpreter.lexicon import (
+    COLOUR_NOUNS,
     COLOURS,
     CONTAINER_KINDS,
     DETERMINERS,
     DRAWER_POSITIONS,
     KINDS,
     MODIFIERS,
+    NUMBERS,
+    VAGUE_QUANTITIES,
     scene_phrases,
     tokenize,
 )
@@ -111,7 +117,7 @@ def _one_swap(a: str, b: str) -> bool:
 
 @functools.cache
 def _vocabulary() -> tuple[str, ...]:
-    return tuple(sorted(set(COLOURS) | set(KINDS) | _TOGGLE_VERBS | {"except", "excluding", "closed", "opened"}))
+    return tuple(sorted(set(COLOURS) | set(KINDS) | _TOGGLE_VERBS | _EXCEPT | {"excluding", "closed", "opened"}))
 
 
 @functools.cache
@@ -228,6 +234,86 @@ def _colour_bound(words: list[str], graph: SceneGraph, moved: set[str]) -> list[
     return out
 
 
+# words that make a plural mention less than all of its kind ("two of the cubes", "any blue mugs", "the
+# other cups"); a number, a vague quantity or an exclusion does too
+_PARTIAL = frozenset({"of", "any", "other", "remaining", "rest", "either"}) | VAGUE_QUANTITIES | set(NUMBERS)
+# a restriction after the noun ("the cubes that are red", "the cups whose colour is blue", "the blocks?
+# ... the white ones"): the plural alone does not say which
+_POSTMODIFIERS = frozenset({"that", "which", "whose", "who", "coloured", "colored", "having", "with", "?", ":"})
+
+
+def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
+    """Each plural mention of a kind of movable thing that means all of it ("the blue blocks", "cubes
+    and mugs"), with the colours it carries.  Partitives, numbers, vague quantities, "other", excluded
+    mentions and "things" (the benchmark's "the red things" are its cubes and mugs, not every red
+    object) are left out, and so is a bare kind after a coloured one ("the red cubes and mugs": are
+    the mugs red?)."""
+    for i, w in enumerate(words):
+        kind, plural = KINDS.get(w, ("", False))
+        if not plural or not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
+            continue
+        found: set[str] = set()
+        partial, j = False, i - 1
+        while j >= 0 and not partial:
+            x = words[j]
+            if x in _PARTIAL or x.isdigit():
+                partial = True
+            elif x in KINDS:  # the mention before, joined by "and": ambiguous if it carries colours
+                partial = not found and any(y in COLOURS for y in words[max(0, j - 3):j])
+                break
+            elif x in COLOURS:
+                found.add(COLOURS[x])
+            elif not (x in MODIFIERS or x in DETERMINERS or x in ("and", "or", ",", "all", "every", "each", "both")):
+                break
+            j -= 1
+        after = words[i + 1:i + 2]
+        if not partial and not (after and after[0] in _POSTMODIFIERS) and "ones" not in words[i + 1:]:
+            yield kind, found
+
+
+def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -> list[str]:
+    """A plural mention means all of them: "the blue blocks" is every blue cube, not one by name.  Not
+    checked where the goal picks from a place (``every cube in red_box``: "the cubes in the red box"),
+    the instruction excludes anything, or matches colours."""
+    if any(s.located for s, _ in _selectors(goal)) or any(w in _EXCEPT or w == "but" for w in words):
+        return []
+    if COLOUR_NOUNS & set(words) or {"matching", "matches", "same"} & set(words):
+        return []  # "each cube in the box of its colour": those without a box of theirs stay
+    phrased = {n for p, n in scene_phrases(graph).items() if len(p) > 1}  # "the red mugs" and the red coffee mug?
+    out = []
+    for kind, cols in _plural_mentions(words):
+        left = sorted(n.id for n in graph.nodes if n.affordances.movable and _kind_of(n) == kind
+                      and (not cols or set(n.colours) & cols) and n.id not in moved and n.id not in phrased)
+        if left:
+            what = f"{'/'.join(sorted(cols))} {kind}s" if cols else f"{kind}s"
+            out.append(f"all the {what} are named, but {', '.join(left)} do not move")
+    return list(dict.fromkeys(out))
+
+
+def _unspoken_places(words: list[str], graph: SceneGraph, targets: set[str]) -> list[str]:
+    """Where the goal sends things to places of more than one kind (boxes and drawers), each of them
+    must be spoken of: by its kind ("crate", "compartment"; a drawer by its cabinet), a colour of its
+    (the lexicon does not know every container noun: "the blue tub"), its level or its name.  "Every
+    drawer should get ..." is not half boxes."""
+    kinds = {_kind_of(graph.node(t)) for t in targets if t in graph}
+    if len(kinds) < 2:
+        return []
+    spoken = {KINDS[w][0] for w in words if w in KINDS}
+    spoken |= {"drawer"} if "cabinet" in spoken else set()
+    levels = {lv for i in range(len(words)) if (lv := _drawer_position(words, i))}
+    named, said = set(words), {COLOURS[w] for w in words if w in COLOURS}
+    out = []
+    for t in sorted(targets):
+        if t not in graph:
+            continue
+        node = graph.node(t)
+        if _kind_of(node) in spoken or set(node.colours) & said or t.rsplit("/", 1)[-1] in named \
+                or any(t.endswith(f"drawer_{lv}") for lv in levels):
+            continue
+        out.append(f"the goal sends things to {t}, which the instruction does not speak of")
+    return out
+
+
 def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, ...]:
     """What ``goal`` leaves unexplained in ``instruction`` (empty: it accounts for every checked word)."""
     sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
@@ -293,6 +379,8 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
             missing.append(f"a {c} selection no object word asks for")
     pairs = set(pairwise(words))
     missing += _colour_bound(words, graph, sides["moved"])
+    missing += _maximal(words, goal, graph, sides["moved"])
+    missing += _unspoken_places(words, graph, sides["target"])
     if sides["state"] and not any(w.startswith(_STATE_STEMS) for w in words) and not pairs & set(_STATE_PHRASES):
         missing.append("a state condition no open/close word asks for")
     if not sides["state"] and _toggle_request([_spelled(w) for w in tokenize(instruction)], graph):

@@ -10,8 +10,8 @@ container's colour onto the objects or forgets a colour.  So the greedy answer i
 instruction's closed-class words (:mod:`robosr.agents.goalparse.faithful`); when it leaves some
 unexplained, or does not ground, a constrained beam search (``beams``, reading the prompt from the
 greedy pass's cache) offers alternatives, and the best one that grounds and passes is taken; failing
-that, one more greedy pass with the targets narrowed to those the instruction names by colour or
-drawer level and the colours to those it gives to objects; else the greedy answer stands.  Right answers almost always pass, so the search costs nothing on them.
+that, a greedy pass and then a beam search with the targets narrowed to those the instruction names by
+colour or drawer level and the colours to those it gives to objects; else the greedy answer stands.  Right answers almost always pass, so the search costs nothing on them.
 """
 
 from __future__ import annotations
@@ -71,7 +71,8 @@ class ModelGoalParser:
 
     def _grammar(self, instruction: str, graph: SceneGraph, *, narrow: bool = False) -> str | None:
         """The decoding grammar (``None`` when unconstrained; ``narrow``: only the targets the instruction
-        names by colour or level and the colours it gives to objects, ``None`` if it names neither)."""
+        names by colour or level and the colours it gives to objects, and only the movable things of
+        those colours or none; ``None`` if it names neither)."""
         from robosr.agents.goalparse.faithful import named_colours, named_targets
         from robosr.lm.constrained import decoding_grammar
 
@@ -88,6 +89,9 @@ class ModelGoalParser:
             if not named and not fewer:
                 return None
             targets, colours = named or targets, some if fewer else colours
+            if fewer:  # nor, by name, what has only colours the instruction does not give to objects
+                movable = [m for m in movable if m not in graph or not graph.node(m).colours
+                           or set(graph.node(m).colours) & given] or movable
         return decoding_grammar(names, scene_kinds(graph), colours, movable, targets, openable)
 
     def goal_text(self, instruction: str, graph: SceneGraph, *, full_head: bool = False) -> str:
@@ -109,7 +113,7 @@ class ModelGoalParser:
     def parse(self, instruction: str, graph: SceneGraph) -> GoalParse:
         """The greedy answer; when it does not ground or leaves instruction words unexplained
         (:func:`~robosr.agents.goalparse.faithful.unaccounted`), the best beam alternative that
-        grounds and explains them, then a greedy pass under the narrowed grammar, else the greedy
+        grounds and explains them, then a greedy pass and a beam search under the narrowed grammar, else the greedy
         answer as it was.  The prompt and grammar are built once; the beams and the narrowed pass
         reuse the greedy pass's keys and values of the prompt."""
         from robosr.agents.goalparse.faithful import unaccounted
@@ -135,12 +139,17 @@ class ModelGoalParser:
                     return dataclasses.replace(cand, detail=f"beam alternative to {text!r}, which {why}")
             narrowed = self._grammar(instruction, graph, narrow=True)
             if narrowed is not None:  # last: the targets and colours limited to those the instruction names
-                alt = self.decoder.generate(self.lm.model, ids, narrowed, max_new_tokens=self.cfg.max_new_tokens,
-                                            eos_ids=self.lm.eos_ids, prefix=prompt)
-                if (cand := passing(alt)) is not None:
-                    return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, as "
-                                                            f"{text!r} and its beam alternatives were found wanting: "
-                                                            f"it {why}")
+                alts = [self.decoder.generate(self.lm.model, ids, narrowed, max_new_tokens=self.cfg.max_new_tokens,
+                                              eos_ids=self.lm.eos_ids, prefix=prompt)]
+                if passing(alts[0]) is None:  # and the narrowed grammar's own beams
+                    alts = [a for a, _ in self.decoder.nbest(self.lm.model, ids, narrowed, beams=self.cfg.beams,
+                                                             prefix=prompt, max_new_tokens=self.cfg.max_new_tokens,
+                                                             eos_ids=self.lm.eos_ids)]
+                for alt in alts:
+                    if (cand := passing(alt)) is not None:
+                        return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, "
+                                                                f"as {text!r} and its beam alternatives were found "
+                                                                f"wanting: it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
         return out
