@@ -63,6 +63,17 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     # a plural means all of them: "the cubes" is not one cube by name
     ("put the cubes into the red box", "every cube in red_box", "red_cube1 in red_box"),
     ("move the mugs and the cubes to the blue box", "every cube/mug in blue_box", "every mug in blue_box"),
+    ("every drawer should end up with the cubes and mugs of one colour",
+     "each of {red_mug1, red_cube1}, {yellow_mug1, yellow_cube1}, {blue_mug1, blue_cube1} in distinct "
+     "{drawer_low, drawer_middle, drawer_high} only",
+     "each of {red_mug1, red_cube1}, {yellow_mug1, yellow_cube1}, {blue_mug1} in distinct "
+     "{drawer_low, drawer_middle, drawer_high} only"),
+    # what moves must be named, or be of a kind the instruction speaks of
+    ("put the milk and the popcorn into the red box", "{milk, popcorn} in red_box",
+     "{milk, popcorn, yellow_book} in red_box"),
+    ("the red crate needs the book plus the milk", "{yellow_book, milk} in red_box", "every book/item in red_box"),
+    # a place named by id must be in the goal
+    ("the milk goes in yellow_box", "milk in yellow_box", "milk in red_box"),
     # where things go to boxes and drawers both, each place must be spoken of
     ("put the cubes into the top drawer", "every cube in drawer_high",
      "red_cube1 in drawer_high\n{blue_cube1, yellow_cube1} in yellow_box"),
@@ -99,6 +110,20 @@ def test_exclusions_may_be_answered_by_names_and_rhetorical_negation_is_no_exclu
 ])
 def test_plurals_and_places_are_not_overread(scene, instruction: str, goal: str) -> None:  # type: ignore[no-untyped-def]
     assert _check(instruction, goal, scene) == ()
+
+
+@pytest.mark.parametrize(("instruction", "partial"), [
+    ("put every red cube into the blue box", True),
+    ("put each red cube into the blue box", True),
+    ("put all of the red cubes into the blue box", True),
+    ("put every last one of the red cubes into the blue box", True),
+    ("put one of the red cubes into the blue box", False),
+    ("put a red cube into the blue box", False),
+])
+def test_every_and_all_of_mean_all_of_them_a_partitive_does_not(instruction: str, partial: bool) -> None:
+    g = load_gsr_tasks(sample_configs_path())[0].graph  # six red cubes, a blue box
+    assert _check(instruction, "every red cube in blue_box", g) == ()
+    assert bool(_check(instruction, "red_cube1 in blue_box", g)) is partial
 
 
 def test_words_inside_an_asset_phrase_are_not_kind_words() -> None:

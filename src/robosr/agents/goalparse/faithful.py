@@ -117,7 +117,8 @@ def _one_swap(a: str, b: str) -> bool:
 
 @functools.cache
 def _vocabulary() -> tuple[str, ...]:
-    return tuple(sorted(set(COLOURS) | set(KINDS) | _TOGGLE_VERBS | _EXCEPT | {"excluding", "closed", "opened"}))
+    return tuple(sorted(set(COLOURS) | set(KINDS) | _TOGGLE_VERBS | _EXCEPT | {w for w in _POSTMODIFIERS if w.isalpha()}
+                        | {"excluding", "closed", "opened"}))
 
 
 @functools.cache
@@ -243,19 +244,25 @@ _POSTMODIFIERS = frozenset({"that", "which", "whose", "who", "coloured", "colore
 
 
 def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
-    """Each plural mention of a kind of movable thing that means all of it ("the blue blocks", "cubes
-    and mugs"), with the colours it carries.  Partitives, numbers, vague quantities, "other", excluded
-    mentions and "things" (the benchmark's "the red things" are its cubes and mugs, not every red
-    object) are left out, and so is a bare kind after a coloured one ("the red cubes and mugs": are
-    the mugs red?)."""
+    """Each mention of a kind of movable thing that means all of it ("the blue blocks", "cubes and
+    mugs", "every red mug", "all of the cups"), with the colours it carries.  Partitives ("two of the
+    cubes"), numbers, vague quantities, "other", excluded mentions and "things" (the benchmark's "the
+    red things" are its cubes and mugs, not every red object) are left out, and so is a bare kind after
+    a coloured one ("the red cubes and mugs": are the mugs red?)."""
     for i, w in enumerate(words):
         kind, plural = KINDS.get(w, ("", False))
-        if not plural or not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
+        if not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
             continue
         found: set[str] = set()
-        partial, j = False, i - 1
+        partial, every, j = False, False, i - 1
         while j >= 0 and not partial:
             x = words[j]
+            if x == "of":  # "all of the", "each of the", "every (last) one of the"; else a partitive
+                before = words[max(0, j - 2):j]
+                every = before[-1:] in (["all"], ["each"], ["both"]) or (before[-1:] == ["one"] and before[0] in
+                                                                         ("every", "each", "last"))
+                partial = not every
+                break
             if x in _PARTIAL or x.isdigit():
                 partial = True
             elif x in KINDS:  # the mention before, joined by "and": ambiguous if it carries colours
@@ -263,12 +270,22 @@ def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
                 break
             elif x in COLOURS:
                 found.add(COLOURS[x])
-            elif not (x in MODIFIERS or x in DETERMINERS or x in ("and", "or", ",", "all", "every", "each", "both")):
+            elif x in ("all", "every", "each", "both"):
+                every = True
+            elif not (x in MODIFIERS or x in DETERMINERS or x in ("and", "or", ",")):
                 break
             j -= 1
         after = words[i + 1:i + 2]
-        if not partial and not (after and after[0] in _POSTMODIFIERS) and "ones" not in words[i + 1:]:
+        if not partial and (plural or every) and not (after and after[0] in _POSTMODIFIERS) \
+                and "ones" not in words[i + 1:]:
             yield kind, found
+
+
+def _matches_colours(words: list[str]) -> bool:
+    """ "The box of its colour", "matching boxes", "the same-coloured box" (a box word and a matching
+    word; "every drawer gets the cubes of one colour" groups by colour, matching no box)."""
+    boxes = any(KINDS.get(w, ("", False))[0] == "box" for w in words)
+    return boxes and bool(COLOUR_NOUNS & set(words) or {"matching", "matches", "match", "same"} & set(words))
 
 
 def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -> list[str]:
@@ -277,7 +294,7 @@ def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -
     the instruction excludes anything, or matches colours."""
     if any(s.located for s, _ in _selectors(goal)) or any(w in _EXCEPT or w == "but" for w in words):
         return []
-    if COLOUR_NOUNS & set(words) or {"matching", "matches", "same"} & set(words):
+    if _matches_colours(words):
         return []  # "each cube in the box of its colour": those without a box of theirs stay
     phrased = {n for p, n in scene_phrases(graph).items() if len(p) > 1}  # "the red mugs" and the red coffee mug?
     out = []
@@ -314,6 +331,44 @@ def _unspoken_places(words: list[str], graph: SceneGraph, targets: set[str]) -> 
     return out
 
 
+def _named(instruction: str, graph: SceneGraph) -> set[str]:
+    """The nodes the instruction names: by id ("yellow_case", "drawer_low") or asset phrase ("the
+    ketchup bottle", "chocolate pudding")."""
+    tokens = [_spelled(w) for w in tokenize(instruction)]
+    phrases = scene_phrases(graph)
+    vocab = {w for p in phrases for w in p}
+
+    def mend(w: str) -> str:  # "orange jucie"
+        near = [] if w in vocab or len(w) < 4 else [v for v in vocab if _one_swap(w, v)]
+        return near[0] if len(near) == 1 else w
+
+    split = [mend(p) for w in tokens for p in w.replace("/", "_").split("_") if p]
+    out = {n for n in graph.ids if n in tokens or n.rsplit("/", 1)[-1] in tokens}
+    for phrase, node in phrases.items():
+        k = len(phrase)
+        if any(tuple(split[i:i + k]) == phrase for i in range(len(split) - k + 1)):
+            out.add(node)
+    return out
+
+
+def _unasked(words: list[str], graph: SceneGraph, named: set[str], sides: dict[str, set[str]]) -> list[str]:
+    """The other way round: what moves must be of a kind the instruction speaks of, or named ("the
+    ketchup and the pudding" is not ``every item``); unless it speaks of things in general ("the red
+    things", "everything").  And a place named by id ("yellow_case") must be in the goal."""
+    kinds = {KINDS[w][0] for w in words if w in KINDS and w not in ("one", "ones")}
+    out = []
+    if "item" not in kinds:
+        stray = sorted(n for n in sides["moved"] if n in graph and n not in named and _kind_of(graph.node(n)) not in kinds)
+        if stray:
+            out.append(f"{', '.join(stray)} moves, but the instruction names neither it nor its kind")
+    places = sides["target"] | sides["source"] | sides["state"]
+    for n in sorted(named - places - sides["subject"]):
+        node = graph.node(n)
+        if not node.affordances.movable and _kind_of(node) in _TARGET_KINDS and n not in {graph.parent_of(p) for p in places}:
+            out.append(f"{n} is named, but the goal has no place for it")
+    return out
+
+
 def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, ...]:
     """What ``goal`` leaves unexplained in ``instruction`` (empty: it accounts for every checked word)."""
     sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
@@ -338,6 +393,10 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
     present_places = {_kind_of(n) for n in graph.nodes}
     present = {_kind_of(n) for n in graph.nodes if n.affordances.movable}
     words = _content_words(instruction, graph)
+    # "each cube and mug in the box of its colour", where no cube has a box of its colour: none moves
+    matching = _matches_colours(words)
+    box_colours = {c for n in graph.nodes if _kind_of(n) == "box" for c in n.colours}
+    boxed = {_kind_of(n) for n in graph.nodes if n.affordances.movable and set(n.colours) & box_colours}
     missing: list[str] = []
     object_colours: set[str] = set()  # colours the instruction gives to what moves ...
     place_colours: set[str] = set()  # ... and to containers
@@ -362,7 +421,8 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
                     and colour not in subject_colours:
                 missing.append(f"{w!r} {kind} is not what moves")
         kind = KINDS.get(w, ("", False))[0]
-        if kind and kind != "item" and kind not in CONTAINER_KINDS and kind not in kinds and kind in present:
+        if kind and kind != "item" and kind not in CONTAINER_KINDS and kind not in kinds and kind in present \
+                and not (matching and kind not in boxed):
             missing.append(f"kind word {w!r}")
         elif kind in _TARGET_KINDS and kind in present_places and kind not in place_kinds and not _excepted(words, i):
             missing.append(f"no {kind} in the goal for {w!r}")
@@ -381,6 +441,7 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
     missing += _colour_bound(words, graph, sides["moved"])
     missing += _maximal(words, goal, graph, sides["moved"])
     missing += _unspoken_places(words, graph, sides["target"])
+    missing += _unasked(words, graph, _named(instruction, graph), sides)
     if sides["state"] and not any(w.startswith(_STATE_STEMS) for w in words) and not pairs & set(_STATE_PHRASES):
         missing.append("a state condition no open/close word asks for")
     if not sides["state"] and _toggle_request([_spelled(w) for w in tokenize(instruction)], graph):
