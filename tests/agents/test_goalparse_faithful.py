@@ -153,7 +153,7 @@ def test_typo_mending_leaves_real_words_alone() -> None:
                                                                               "red"]
 
 
-def test_named_targets_are_those_named_by_colour_or_level(scene) -> None:  # type: ignore[no-untyped-def]
+def test_named_targets_are_those_named_by_colour_level_or_kind(scene) -> None:  # type: ignore[no-untyped-def]
     from robosr.agents.goalparse.faithful import named_targets
     from robosr.prompts.goals import scene_roles
 
@@ -163,6 +163,10 @@ def test_named_targets_are_those_named_by_colour_or_level(scene) -> None:  # typ
         "short_cabinet/drawer_middle"]
     assert named_targets("put the red cube somewhere", scene, targets) == []  # names none: no narrowing
     assert named_targets("put every cube except the blue ones in the red box", scene, targets) == ["red_box"]
+    drawers = [t for t in targets if "/drawer_" in t]  # by id, as levels are
+    assert set(named_targets("every drawer should get the cubes of one colour", scene, targets)) == set(drawers)
+    assert set(named_targets("put the red cube in the cabinet", scene, targets)) == set(drawers)
+    assert named_targets("put the red cube in the top drawer", scene, targets) == ["short_cabinet/drawer_high"]
 
 
 def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignore[no-untyped-def]

@@ -95,3 +95,10 @@ def test_the_narrowed_grammar_keeps_the_named_targets_colours_and_what_has_them(
         assert not accepts(g, wrong), wrong
     assert accepts(p._grammar(ins, graph), "blue_mug1 in yellow_box")  # the full grammar takes them all
     assert p._grammar("put the mugs away", graph, narrow=True) is None  # nothing named: nothing to narrow
+
+
+def test_when_nothing_passes_the_answer_leaving_fewest_words_unexplained_is_kept(graph) -> None:  # type: ignore[no-untyped-def]
+    ins = "put the blue cube and the red mug into the red box"
+    dec = _Decoder("yellow_cube1 in red_box", ["yellow_cube1 in blue_box", "blue_cube1 in red_box"])
+    out = _parser(dec).parse(ins, graph)  # the second alternative leaves only the mug out
+    assert out.text == "blue_cube1 in red_box" and "fewest unexplained" in out.detail

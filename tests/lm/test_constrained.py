@@ -74,7 +74,7 @@ def test_beam_alternatives_are_grammatical_and_ranked() -> None:
     g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
     ids = tok.encode("Names: " + ", ".join(scene_names(s.graph)) + "\nGoal:", add_special_tokens=False)
     out = dec.nbest(model, ids, g, beams=4, max_new_tokens=16)
-    assert len(out) == 4
+    assert 1 <= len(out) <= 4 and len({t for t, _ in out}) == len(out)  # distinct texts
     opening = ids[:3]
     cached = dec.nbest(model, ids, g, beams=4, max_new_tokens=16, prefix=dec.prompt_prefix(model, opening))
     assert [t for t, _ in cached] == [t for t, _ in out]  # the prompt opening's cache changes nothing

@@ -134,3 +134,14 @@ def test_grounding_reports_every_problem() -> None:
     assert any(k is ProblemKind.EMPTY_SELECTION for k, _ in kinds)
     ok = ground_names(parse_goal_text("drawer_low open"), t.graph)
     assert ok.conditions == (HasState("short_cabinet/drawer_low", "open"),)
+
+
+def test_more_distinct_groups_than_places_cannot_be_met() -> None:
+    t = next(t for t in _tasks() if t.suite == "GCG" and t.level == "complex")
+    groups = "each of {red_mug1, red_cube1}, {yellow_mug1, yellow_cube1}, {blue_mug1, blue_cube1} in distinct"
+    with pytest.raises(GoalGroundingError) as e:
+        ground_names(parse_goal_text(f"{groups} {{drawer_low, drawer_high}} only"), t.graph)
+    assert [p.kind for p in e.value.problems] == [ProblemKind.TOO_FEW_TARGETS]
+    assert "3 groups must go to distinct places" in str(e.value)
+    ground_names(parse_goal_text(f"{groups} {{drawer_low, drawer_middle, drawer_high}} only"), t.graph)
+    ground_names(parse_goal_text(groups.replace("distinct", "one of {drawer_low, drawer_high}")), t.graph)  # shared: fine

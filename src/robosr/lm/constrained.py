@@ -282,7 +282,7 @@ class GrammarDecoder:
     def nbest(self, model: Any, prompt_ids: Sequence[int], grammar: str, *, beams: int = 4,
               max_new_tokens: int = 96, eos_ids: Sequence[int] = (),
               prefix: PromptPrefix | None = None) -> list[tuple[str, float]]:
-        """The ``beams`` best texts the grammar allows, by beam search, best first, each with its mean
+        """At most ``beams`` best distinct texts the grammar allows, by beam search, best first, each with its mean
         log-probability per token (the model's distribution renormalised over the allowed tokens):
         alternatives for when the greedy answer is found wanting.  The prompt is read once and its
         keys and values shared by the beams (``prefix`` as in :meth:`generate`)."""
@@ -331,8 +331,10 @@ class GrammarDecoder:
                 step_fn.cache.reorder_cache(torch.tensor(rows, dtype=torch.long))
                 states = step_fn.batch([toks[-1] for toks, _, _ in live])
         done += [(toks, score) for toks, score, _ in live] if len(done) < beams else []
-        ranked = sorted(((s / max(1, len(t)), t) for t, s in done), key=lambda x: -x[0])[:beams]
-        return [(str(self.tokenizer.decode(t, skip_special_tokens=True)), s) for s, t in ranked]
+        best: dict[str, float] = {}  # one text may be spelt by several token sequences: its best score
+        for s, t in sorted(((s / max(1, len(t)), t) for t, s in done), key=lambda x: -x[0]):
+            best.setdefault(str(self.tokenizer.decode(t, skip_special_tokens=True)), s)
+        return list(best.items())[:beams]
 
     def logits_processor(self, grammars: Sequence[str | None], eos_id: int | None = None) -> GrammarLogitsProcessor:
         """A ``transformers`` logits processor constraining row ``i`` of a batched ``generate`` to ``grammars[i]``

@@ -83,6 +83,9 @@ def ground_names(goal: Goal, graph: SceneGraph) -> Goal:
             targets = tuple(res(t) for t in c.targets)
             for g in groups:
                 container(c.relation, targets, g)
+            if c.distinct and len(groups) > len(set(targets)):
+                problems.append(GroundingProblem(ProblemKind.TOO_FEW_TARGETS, "{" + ", ".join(targets) + "}",
+                                                 tuple(g if isinstance(g, str) else g.describe() for g in groups)))
             return Assignment(groups, c.relation, targets, c.distinct)
         return AnyOf(tuple(Goal(tuple(cond(x) for x in a.conditions)) for a in c.alternatives))
 

@@ -52,6 +52,7 @@ class ProblemKind(StrEnum):
     NOT_MOVABLE = "not_movable"  # a fixed object as a subject
     EMPTY_SELECTION = "empty_selection"  # "every green mug" in a scene without one
     NOT_A_CONTAINER = "not_a_container"  # "x in red_cube1": nothing goes in a cube
+    TOO_FEW_TARGETS = "too_few_targets"  # three groups "in distinct" two drawers: it cannot be met
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,6 +72,9 @@ class GroundingProblem:
             return f"{self.name!r} is fixed in place and cannot be moved"
         if self.kind is ProblemKind.NOT_A_CONTAINER:
             return f"{self.name!r} is not a container: nothing can be put in it"
+        if self.kind is ProblemKind.TOO_FEW_TARGETS:
+            return (f"{len(self.candidates)} groups must go to distinct places among {self.name}, which has "
+                    f"fewer: it cannot be met")
         return f"{self.name!r} selects nothing in the scene"
 
 

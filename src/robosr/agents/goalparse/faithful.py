@@ -426,6 +426,10 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
             missing.append(f"kind word {w!r}")
         elif kind in _TARGET_KINDS and kind in present_places and kind not in place_kinds and not _excepted(words, i):
             missing.append(f"no {kind} in the goal for {w!r}")
+        if kind == "drawer" and {"every", "each", "all"} & set(words[max(0, i - 2):i]) and not _excepted(words, i):
+            left = {n.id for n in graph.nodes if n.category == "drawer"} - places
+            if left:  # "every drawer should get ...": each of them is in the goal
+                missing.append(f"every drawer is spoken of, but {', '.join(sorted(left))} is not in the goal")
         level = _drawer_position(words, i)
         drawers = [n for n in graph.ids if n.endswith(f"drawer_{level}")] if level else []
         if drawers and not (set(drawers) & (sides["target"] | sides["source"] | sides["state"])):
@@ -450,8 +454,9 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
 
 
 def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -> list[str]:
-    """The ``targets`` the instruction names by colour ("the blue tub") or drawer level ("the third
-    drawer from the top"); empty when it names none that way or all of them.  A last narrowing of
+    """The ``targets`` the instruction names by colour ("the blue tub"), drawer level ("the third
+    drawer from the top") or kind alone ("every drawer": all the drawers); empty when it names none
+    that way or all of them.  A last narrowing of
     the decoding grammar, for when neither the greedy answer nor a beam alternative passes."""
     words = _content_words(instruction, graph)
     named: set[str] = set()
@@ -462,6 +467,11 @@ def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -
         level = _drawer_position(words, i)
         if level:
             named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}
+        elif (kind := KINDS.get(w, ("", False))[0]) in _TARGET_KINDS and not colour and not _excepted(words, i) \
+                and (i == 0 or not (words[i - 1] in COLOURS or _drawer_position(words, i - 1))):
+            # a place kind with no colour or level of its own ("every drawer", "the cabinet"): all of them
+            kinds = {"drawer"} if kind == "cabinet" else {kind}
+            named |= {n.id for n in graph.nodes if _kind_of(n) in kinds}
     kept = [t for t in targets if t in named]
     return kept if 0 < len(kept) < len(targets) else []
 

@@ -112,15 +112,22 @@ class ModelGoalParser:
 
     def parse(self, instruction: str, graph: SceneGraph) -> GoalParse:
         """The greedy answer; when it does not ground or leaves instruction words unexplained
-        (:func:`~robosr.agents.goalparse.faithful.unaccounted`), the best beam alternative that
-        grounds and explains them, then a greedy pass and a beam search under the narrowed grammar, else the greedy
-        answer as it was.  The prompt and grammar are built once; the beams and the narrowed pass
-        reuse the greedy pass's keys and values of the prompt."""
+        (:func:`~robosr.agents.goalparse.faithful.unaccounted`), the first alternative that grounds
+        and explains them: from a beam search, then from a greedy pass and a beam search under the
+        narrowed grammar.  When none does, the grounded answer that leaves the fewest complaints, the
+        earliest (the greedy one first) on a tie.  The prompt and grammar are built once; the beams and
+        the narrowed passes reuse the greedy pass's keys and values of the prompt."""
         from robosr.agents.goalparse.faithful import unaccounted
+
+        tried: list[tuple[int, GoalParse]] = []  # grounded answers found wanting, with their complaint count
 
         def passing(alt: str) -> GoalParse | None:
             cand = from_goal_text(self.name, alt, graph)
-            return cand if cand.goal is not None and not unaccounted(instruction, cand.goal, graph) else None
+            if cand.goal is None:
+                return None
+            left = unaccounted(instruction, cand.goal, graph)
+            tried.append((len(left), cand))
+            return None if left else cand
 
         try:
             ids, grammar = self._prompt(instruction, graph), self._grammar(instruction, graph)
@@ -131,6 +138,8 @@ class ModelGoalParser:
             missing = unaccounted(instruction, out.goal, graph) if out.goal is not None else ()
             if (out.ok and not missing) or self.cfg.beams < 2 or grammar is None:
                 return out
+            if out.goal is not None:
+                tried.append((len(missing), out))
             why = f"left {', '.join(missing)} unexplained" if out.ok else f"does not ground ({out.detail})"
             prompt = kept[0] if kept else self.prefix
             for alt, _score in self.decoder.nbest(self.lm.model, ids, grammar, beams=self.cfg.beams, prefix=prompt,
@@ -152,6 +161,12 @@ class ModelGoalParser:
                                                                 f"wanting: it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
+        if tried:
+            fewest = min(range(len(tried)), key=lambda k: tried[k][0])
+            best = tried[fewest][1]
+            if best.text != out.text:
+                return dataclasses.replace(best, detail=f"no alternative explains every word; this one leaves the "
+                                                        f"fewest unexplained ({tried[fewest][0]}), as {text!r} {why}")
         return out
 
 
