@@ -54,15 +54,15 @@ def main() -> None:
                     out = parser.parse(ins, g)
                     times.append(time.perf_counter() - t1)
                     texts.append(out.text)
-                    beamed += out.detail.startswith("beam alternative")
+                    beamed += out.detail.startswith(("beam alternative", "decoded with", "no alternative"))
                     toks.append(len(parser.lm.tokenizer(out.text)["input_ids"]))  # type: ignore[attr-defined]
             if not reference:
                 reference = texts
             diff = sum(a != b for a, b in zip(texts, reference))
             print(f"[{q}] threads {n}: {len(times)} parses, mean {statistics.mean(times):.3f} s, median "
                   f"{statistics.median(times):.3f} s, max {max(times):.3f} s; answer tokens mean "
-                  f"{statistics.mean(toks):.1f}; answers differing from the first run: {diff}; answered by a beam "
-                  f"alternative (the greedy answer left words unexplained): {beamed}", flush=True)
+                  f"{statistics.mean(toks):.1f}; answers differing from the first run: {diff}; searched past the "
+                  f"greedy answer (it left words unexplained): {beamed}", flush=True)
 
 
 def ablate(parser, cases, threads, repeat, q):  # type: ignore[no-untyped-def]

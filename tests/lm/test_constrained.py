@@ -37,6 +37,7 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     assert accepts(roles, f"{cube} on table")
     assert not accepts(roles, f"table in {cube}")  # a subject must move, a target must receive
     assert not accepts(roles, f"{cube} open")
+    assert not accepts(roles, f"{cube} in one of {{}}")  # a set of places is never empty
 
 
 def test_decoding_shortcuts_choose_the_same_tokens_as_the_full_model() -> None:

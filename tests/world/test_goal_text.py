@@ -145,3 +145,5 @@ def test_more_distinct_groups_than_places_cannot_be_met() -> None:
     assert "3 groups must go to distinct places" in str(e.value)
     ground_names(parse_goal_text(f"{groups} {{drawer_low, drawer_middle, drawer_high}} only"), t.graph)
     ground_names(parse_goal_text(groups.replace("distinct", "one of {drawer_low, drawer_high}")), t.graph)  # shared: fine
+    with pytest.raises(GoalGroundingError, match="empty"):  # nowhere to go
+        ground_names(parse_goal_text("red_mug1 in one of {}"), t.graph)

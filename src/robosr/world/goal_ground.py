@@ -69,6 +69,8 @@ def ground_names(goal: Goal, graph: SceneGraph) -> Goal:
     def cond(c: Condition) -> Condition:
         if isinstance(c, Located | NotLocated):
             tgt = res(c.target) if isinstance(c.target, str) else tuple(res(t) for t in c.target)
+            if tgt == () and isinstance(c, Located):
+                problems.append(GroundingProblem(ProblemKind.TOO_FEW_TARGETS, "{}", ("1",)))
             subj = subject(c.subject, isinstance(c, Located))
             if isinstance(c, Located):
                 container(c.relation, (tgt,) if isinstance(tgt, str) else tgt, subj)
@@ -83,7 +85,7 @@ def ground_names(goal: Goal, graph: SceneGraph) -> Goal:
             targets = tuple(res(t) for t in c.targets)
             for g in groups:
                 container(c.relation, targets, g)
-            if c.distinct and len(groups) > len(set(targets)):
+            if len(groups) > len(set(targets)) if c.distinct else not targets:
                 problems.append(GroundingProblem(ProblemKind.TOO_FEW_TARGETS, "{" + ", ".join(targets) + "}",
                                                  tuple(g if isinstance(g, str) else g.describe() for g in groups)))
             return Assignment(groups, c.relation, targets, c.distinct)

@@ -52,7 +52,7 @@ class ProblemKind(StrEnum):
     NOT_MOVABLE = "not_movable"  # a fixed object as a subject
     EMPTY_SELECTION = "empty_selection"  # "every green mug" in a scene without one
     NOT_A_CONTAINER = "not_a_container"  # "x in red_cube1": nothing goes in a cube
-    TOO_FEW_TARGETS = "too_few_targets"  # three groups "in distinct" two drawers: it cannot be met
+    TOO_FEW_TARGETS = "too_few_targets"  # three groups "in distinct" two drawers, or "in one of {}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +73,8 @@ class GroundingProblem:
         if self.kind is ProblemKind.NOT_A_CONTAINER:
             return f"{self.name!r} is not a container: nothing can be put in it"
         if self.kind is ProblemKind.TOO_FEW_TARGETS:
+            if self.name == "{}":
+                return "a set of places to go to is empty: it cannot be met"
             return (f"{len(self.candidates)} groups must go to distinct places among {self.name}, which has "
                     f"fewer: it cannot be met")
         return f"{self.name!r} selects nothing in the scene"
