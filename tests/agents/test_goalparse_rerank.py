@@ -29,7 +29,7 @@ def _parser(decoder: _Decoder, beams: int = 4) -> ModelGoalParser:
     p = object.__new__(ModelGoalParser)  # no weights: only the decoding is stood in for
     p.cfg = ModelGoalParserConfig(beams=beams)
     p.decoder = decoder  # type: ignore[assignment]
-    p.prefix = None
+    p.prefix = p.draft = None
     p.lm = type("LM", (), {"model": None, "eos_ids": ()})()  # type: ignore[assignment]
     p._prompt = lambda instruction, graph: [1, 2, 3]  # type: ignore[method-assign]
     p._grammar = lambda instruction, graph, narrow=False: "narrowed" if narrow else "grammar"  # type: ignore[method-assign]

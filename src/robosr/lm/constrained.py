@@ -205,6 +205,16 @@ class GrammarDecoder:
         self._llg = llguidance
         self._lltok = llguidance.hf.from_tokenizer(tokenizer)
 
+    @property
+    def llguidance(self) -> Any:
+        """The llguidance module (imported once, here)."""
+        return self._llg
+
+    @property
+    def lltokenizer(self) -> Any:
+        """The tokenizer as llguidance sees it."""
+        return self._lltok
+
     def check(self, grammar: str) -> str:
         """The llguidance grammar spec, or :class:`ConfigError` naming the problem."""
         spec = self._llg.LLMatcher.grammar_from_lark(grammar)

@@ -86,3 +86,12 @@ def quantize_int8(model: Any) -> Any:
             return quantize_dynamic(model, {torch.nn.Linear: per_channel_dynamic_qconfig}, dtype=torch.qint8)
         quantize_dynamic(decoder, {torch.nn.Linear: per_channel_dynamic_qconfig}, dtype=torch.qint8, inplace=True)
     return model
+
+
+@functools.cache
+def load_draft(base: str, gguf_file: str = "", adapter: str = "", threads: int = 0) -> Any:
+    """An int8 copy of :func:`load_lm`'s float32 model (same arguments), to draft for it
+    (:mod:`robosr.lm.speculative`): built from the loaded weights, so nothing is read twice."""
+    import copy
+
+    return quantize_int8(copy.deepcopy(load_lm(base, gguf_file, adapter, threads).model))

@@ -61,15 +61,30 @@ class Stepper:
 
         return self._forward(torch.tensor([[t] for t in tokens], dtype=torch.long))
 
-    def _forward(self, input_ids: Any) -> Any:
+    def every(self, ids: list[int]) -> Any:
+        """``ids`` appended to the one sequence: the state after each of them, one row per token (to
+        check a drafted continuation in one pass)."""
+        import torch
+
+        return self._forward(torch.tensor([ids], dtype=torch.long), keep=len(ids))[0]
+
+    def _forward(self, input_ids: Any, keep: int = 0) -> Any:
+        """The last position's state per sequence, or (``keep``) the last ``keep`` positions' states."""
         kw: dict[str, Any] = {"use_cache": True}
         if self.cache is not None:
             kw[self.kw] = self.cache
         if not self.split:
-            kw["logits_to_keep"] = 1
+            kw["logits_to_keep"] = keep or 1
         res = self.net(input_ids=input_ids, **kw)
         self.cache = res.get("cache") if res.get("cache") is not None else res.get("past_key_values")
-        return (res.last_hidden_state if self.split else res.logits)[:, -1, :]
+        out = res.last_hidden_state if self.split else res.logits
+        return out[:, -keep:, :] if keep else out[:, -1, :]
+
+    def crop(self, length: int) -> None:
+        """Forget every position past the first ``length`` (a rejected draft)."""
+        extra = int(self.cache.get_seq_length()) - length
+        if extra > 0:
+            self.cache.crop(-extra)
 
     def _allowed(self, state: Any, bits: Any, vocab: int) -> Any:
         """The token ids set in bitmask row ``bits`` that the head (or ``state``'s logits) and ``vocab`` cover."""
