@@ -1,11 +1,13 @@
 """Grammar-constrained greedy decoding drafted by a cheaper copy of the model (speculative decoding).
 
-CPU decoding is bound by the bytes of weights read per token.  An int8 copy of the model reads a
-quarter of them and agrees with float32 on almost every token, so it writes the answer first and the
-float32 model checks the whole draft in one forward pass: it keeps the longest prefix on which its
-own choice (under the same grammar mask) is the drafted token, puts its own token at the first
-disagreement, and the draft resumes from there.  The answer is float32's greedy answer, token for
-token; the cost is the draft plus one float32 pass per disagreement.
+CPU decoding is bound by the bytes of weights read per token.  An int8 copy of the model reads fewer
+and agrees with float32 on almost every token, so it writes the answer first and the float32 model
+checks the whole draft in one forward pass: it keeps the longest prefix on which its own choice
+(under the same grammar mask) is the drafted token, puts its own token at the first disagreement,
+and the draft resumes from there.  The prompt is read once, by float32; the draft starts from those
+keys and values.  The answer is float32's greedy answer, token for token (tokens the grammar forces
+are taken as :meth:`~robosr.lm.constrained.GrammarDecoder.generate` takes them); the cost is the
+draft plus one float32 pass per disagreement.
 """
 
 from __future__ import annotations
@@ -47,7 +49,8 @@ def drafted_generate(decoder: GrammarDecoder, model: Any, draft: Any, prompt_ids
         # to its own, and a draft needs only be close) and from its state, so the prompt is read once
         first = target(_resume(target, model, ids, prefix))
         drafter.cache = copy.deepcopy(target.cache)
-        draft_state, pending = first, []  # pending: accepted tokens the target has not read yet
+        draft_state = first
+        pending: list[int] = []  # accepted tokens the target has not read yet
         done = False
         while not done and len(out) < max_new_tokens:
             # the draft: greedy under a copy of the grammar state, forced tokens in one pass (as generate)
