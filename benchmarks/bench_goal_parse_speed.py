@@ -1,12 +1,13 @@
 """Per-instruction parse time of the shipped ``model`` goal parser on the CPU (load excluded).
 
-    python benchmarks/bench_goal_parse_speed.py [--threads 1 2] [--repeat 2] [--quantize none int8] [--ablate]
+    python benchmarks/bench_goal_parse_speed.py [--threads 1 2] [--repeat 2] [--quantize none nodraft int8] [--ablate]
 
 Parses the bundled sample's nine instructions and nine of their held-out-b paraphrases (generated
 tasks, seed 0) with constrained decoding, after one warm-up parse; prints load time, then mean /
-median / max seconds per parse and answer tokens for each thread count and weight format (float32, or
-int8 Linear weights: ``quantize=int8``), how many answers differ from float32's and how many came from
-the beam search that runs when the greedy answer leaves instruction words unexplained.  The issue's
+median / max seconds per parse and answer tokens for each thread count and weight format (``none``:
+float32 with an int8 copy drafting its greedy answers, as shipped; ``nodraft``: float32 alone; ``int8``:
+int8 Linear weights alone, ``quantize=int8``), how many answers differ from the first format's and how
+many parses searched past the greedy answer because it left instruction words unexplained.  The issue's
 target is < 1 s.  ``--ablate`` times each parse three ways in turn, on the same machine at the same moment
 (so a shared machine's load falls on all three alike): as shipped, without the prompt opening's cached
 keys and values, and without both that and the allowed-rows-only output head; the answers must agree.
@@ -23,7 +24,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--quantize", nargs="+", default=["none"], choices=["none", "int8"])
+    ap.add_argument("--quantize", nargs="+", default=["none"], choices=["none", "nodraft", "int8"],
+                    help="none: float32 drafted by int8 (as shipped); nodraft: float32 alone; int8: int8 alone")
     ap.add_argument("--ablate", action="store_true", help="interleaved timing with the decoding shortcuts off")
     args = ap.parse_args()
     import torch
@@ -38,8 +40,8 @@ def main() -> None:
     reference: list[str] = []
     for q in args.quantize:
         t0 = time.perf_counter()
-        parser = build_parser("model", quantize="" if q == "none" else q)
-        print(f"[{q}] load (GGUF de-quantise + adapter merge{' + int8' if q != 'none' else ''}): "
+        parser = build_parser("model", quantize="int8" if q == "int8" else "", draft=q == "none")
+        print(f"[{q}] load (GGUF de-quantise + adapter merge{' + int8' if q != 'nodraft' else ''}): "
               f"{time.perf_counter() - t0:.1f} s")
         parser.parse(*cases[0])  # warm-up: llguidance's tokenizer tables, first kernels
         if args.ablate:

@@ -43,3 +43,20 @@ def test_model_parses_the_bundled_sample_into_grammatical_grounded_goals(parser)
         if out.ok:
             correct += goal_accuracy(out.goal, t.goal, t.graph).correct
     assert correct >= MIN_CORRECT
+
+
+def test_the_int8_draft_changes_no_answer(parser) -> None:  # type: ignore[no-untyped-def]
+    """Speculative decoding is on by default: the answers are float32's own, token for token."""
+    from robosr.tasks.generate import generate_tasks
+    from robosr.tasks.paraphrase import paraphrase
+
+    assert parser.draft is not None
+    cases = [(t.instruction, t.graph) for t in load_gsr_tasks(sample_configs_path())[::3]]
+    cases += [(paraphrase(t, 0, "b"), t.graph) for t in generate_tasks(1, 0)[::3]]
+    draft = parser.draft
+    try:
+        drafted = [parser.parse(i, g).text for i, g in cases]
+        parser.draft = None
+        assert [parser.parse(i, g).text for i, g in cases] == drafted
+    finally:
+        parser.draft = draft
