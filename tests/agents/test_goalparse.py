@@ -104,3 +104,13 @@ def test_goal_planner_runs_are_labelled_by_their_parser() -> None:
     assert label(llm_model="Qwen/Qwen3-8B") == "goal-planner:cascade+llm:Qwen/Qwen3-8B"
     assert label(parser="llm", llm_model="m") == "goal-planner:llm:m"
     assert label(parser="rules", quantize="int8") == "goal-planner:rules"  # rules have no weights
+
+
+def test_rules_refuse_a_reading_that_lost_its_groups() -> None:
+    """A distinct assignment of no groups says nothing: the cascade must fall through, not plan to it."""
+    g = load_gsr_tasks(sample_configs_path())[6].graph
+    rules = build_parser("rules")
+    lost = rules.parse("Get milk, the popcorn, plus the yellow_book in the cabinet, in separate layers.", g)
+    assert not lost.ok and "no group" in lost.detail
+    ok = rules.parse("put the milk, the popcorn and the yellow book in separate drawers", g)
+    assert ok.ok and ok.text.startswith("each of milk, popcorn, yellow_book in distinct")

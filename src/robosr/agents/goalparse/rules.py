@@ -19,6 +19,7 @@ from robosr.agents.interpreter.parse import parse
 from robosr.errors import GoalError
 from robosr.schema.graph import SceneGraph
 from robosr.world.goal_text import render_goal
+from robosr.world.goals import Assignment
 
 
 def unexplained_words(instruction: str, graph: SceneGraph) -> tuple[str, ...]:
@@ -41,6 +42,10 @@ class RulesParser:
         if it.goal is None:
             why = it.failure.value if it.failure else "not understood"
             return GoalParse(self.name, None, "", RefusalReason.NOT_UNDERSTOOD, f"{why}: {it.message}")
+        if any(isinstance(c, Assignment) and not c.groups for c in it.goal.conditions):
+            # "milk, the popcorn, plus the book ... in separate layers": the groups were lost on the way
+            return GoalParse(self.name, None, "", RefusalReason.NOT_UNDERSTOOD,
+                             "the reading sends no group to the distinct places")
         if self.strict and (words := unexplained_words(instruction, graph)):
             return GoalParse(self.name, None, "", RefusalReason.UNEXPLAINED_WORDS,
                              f"no reading for {', '.join(repr(w) for w in words)}")
