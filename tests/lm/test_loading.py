@@ -30,3 +30,23 @@ def test_int8_quantises_the_decoder_and_keeps_the_head_float() -> None:
     # the logits stay close to float32's: within half their spread, and ordered alike
     assert float((a - b).abs().max()) < 0.5 * float(a.std())
     assert float(torch.corrcoef(torch.stack([a, b]))[0, 1]) > 0.99
+
+
+def test_the_draft_is_built_from_the_model_the_parser_loaded(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """``load_draft`` asks ``load_lm`` with the parser's own arguments (its cache key): no second load."""
+    import robosr.lm.loading as loading
+
+    calls = []
+
+    def fake(*args):  # type: ignore[no-untyped-def]
+        calls.append(args)
+        return loading.LoadedLM(tiny_llama(300), None, ())
+
+    monkeypatch.setattr(loading, "load_lm", fake)
+    loading.load_draft.cache_clear()
+    try:
+        draft = loading.load_draft("pkg:base", "w.gguf", "adapter", 0)
+    finally:
+        loading.load_draft.cache_clear()
+    assert calls == [("pkg:base", "w.gguf", "adapter", 0, "")]  # as ModelGoalParser calls it for float32
+    assert type(draft.get_decoder().layers[0].mlp.up_proj).__module__.startswith("torch.ao.nn.quantized")

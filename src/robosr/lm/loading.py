@@ -94,4 +94,4 @@ def load_draft(base: str, gguf_file: str = "", adapter: str = "", threads: int =
     (:mod:`robosr.lm.speculative`): built from the loaded weights, so nothing is read twice."""
     import copy
 
-    return quantize_int8(copy.deepcopy(load_lm(base, gguf_file, adapter, threads).model))
+    return quantize_int8(copy.deepcopy(load_lm(base, gguf_file, adapter, threads, "").model))  # load_lm's own cache key
