@@ -39,3 +39,19 @@ def tiny_llama(vocab: int) -> Any:
                       num_attention_heads=4, num_key_value_heads=2, tie_word_embeddings=True,
                       initializer_range=0.3)  # large weights: varied choices, not the first allowed token
     return LlamaForCausalLM(cfg).eval()
+
+
+def scene_cases(n: int, seed: int) -> list[tuple[str, list[int]]]:
+    """``n`` generated scenes as (decoding grammar, prompt ids): the tokens of "Names: ", then those of
+    the scene's names and "Goal:" (so that the prompts start with "Names: "'s tokens, a prefix)."""
+    from robosr.data.goal_spec import samples
+    from robosr.lm.constrained import decoding_grammar
+    from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
+
+    tok, _ = tokenizer()
+    out = []
+    for s in samples(n, seed):
+        g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
+        names = tok.encode(", ".join(scene_names(s.graph)) + "\nGoal:", add_special_tokens=False)
+        out.append((g, tok.encode("Names: ", add_special_tokens=False) + names))  # the opening's own tokens
+    return out

@@ -10,7 +10,7 @@ pytest.importorskip("transformers")
 from robosr.data.goal_spec import samples
 from robosr.lm.constrained import decoding_grammar
 from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
-from tests.lm.grammar_helpers import accepts, tiny_llama, tokenizer
+from tests.lm.grammar_helpers import accepts, scene_cases, tiny_llama, tokenizer
 
 
 def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
@@ -50,9 +50,7 @@ def test_decoding_shortcuts_choose_the_same_tokens_as_the_full_model() -> None:
     dec = GrammarDecoder(tok)
     opening = tok.encode("Names: ", add_special_tokens=False)
     prefix = dec.prompt_prefix(model, opening)
-    for s in list(samples(6, 3)):
-        g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
-        ids = opening + tok.encode(", ".join(scene_names(s.graph)) + "\nGoal:", add_special_tokens=False)
+    for g, ids in scene_cases(6, 3):  # each prompt opens with "Names: "
         full = dec.generate(model, ids, g, max_new_tokens=24, full_head=True)
         assert dec.generate(model, ids, g, max_new_tokens=24) == full
         assert dec.generate(model, ids, g, max_new_tokens=24, prefix=prefix) == full

@@ -7,10 +7,8 @@ import pytest
 pytest.importorskip("llguidance")
 pytest.importorskip("transformers")
 
-from robosr.data.goal_spec import samples
-from robosr.lm.constrained import GrammarDecoder, decoding_grammar
-from robosr.prompts.goals import scene_colours, scene_kinds, scene_names, scene_roles
-from tests.lm.grammar_helpers import tiny_llama, tokenizer
+from robosr.lm.constrained import GrammarDecoder
+from tests.lm.grammar_helpers import scene_cases, tiny_llama, tokenizer
 
 
 def test_drafted_answers_are_the_targets_greedy_answers() -> None:
@@ -30,9 +28,7 @@ def test_drafted_answers_are_the_targets_greedy_answers() -> None:
     dec = GrammarDecoder(tok)
     opening = tok.encode("Names: ", add_special_tokens=False)
     prefix = dec.prompt_prefix(model, opening)
-    for s in list(samples(8, 11)):
-        g = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
-        ids = opening + tok.encode(", ".join(scene_names(s.graph)) + "\nGoal:", add_special_tokens=False)
+    for g, ids in scene_cases(8, 11):  # each prompt opens with "Names: "
         want = dec.generate(model, ids, g, max_new_tokens=40)
         for draft in (stranger, close):
             for pre in (prefix, None):
