@@ -206,21 +206,24 @@ class GrammarDecoder:
         self._lltok = llguidance.hf.from_tokenizer(tokenizer)
 
     @property
-    def llguidance(self) -> Any:
-        """The llguidance module (imported once, here)."""
-        return self._llg
-
-    @property
     def lltokenizer(self) -> Any:
         """The tokenizer as llguidance sees it."""
         return self._lltok
 
-    def check(self, grammar: str) -> str:
-        """The llguidance grammar spec, or :class:`ConfigError` naming the problem."""
-        spec = self._llg.LLMatcher.grammar_from_lark(grammar)
+    def matcher(self, grammar: str) -> Any:
+        """A fresh llguidance matcher for the Lark ``grammar``, or :class:`ConfigError` naming the problem."""
+        return self._matcher(self._llg.LLMatcher.grammar_from_lark(grammar))
+
+    def _matcher(self, spec: Any) -> Any:
         m = self._llg.LLMatcher(self._lltok, spec)
         if m.is_error():
             raise ConfigError(f"decoding grammar rejected by llguidance: {m.get_error()}")
+        return m
+
+    def check(self, grammar: str) -> str:
+        """The llguidance grammar spec, or :class:`ConfigError` naming the problem."""
+        spec = self._llg.LLMatcher.grammar_from_lark(grammar)
+        self._matcher(spec)
         return str(spec)
 
     def generate(self, model: Any, prompt_ids: Sequence[int], grammar: str | None, *, max_new_tokens: int = 96,
@@ -241,9 +244,7 @@ class GrammarDecoder:
         matcher = None
         bitmask = None
         if grammar is not None:
-            matcher = self._llg.LLMatcher(self._lltok, self._llg.LLMatcher.grammar_from_lark(grammar))
-            if matcher.is_error():
-                raise ConfigError(f"decoding grammar rejected by llguidance: {matcher.get_error()}")
+            matcher = self.matcher(grammar)
             bitmask = lt.allocate_token_bitmask(1, self._lltok.vocab_size)
         step_fn = Stepper(model, split=matcher is not None and not full_head)
         eos = set(eos_ids) | {self._lltok.eos_token}
@@ -252,33 +253,38 @@ class GrammarDecoder:
         with torch.inference_mode():
             hidden = step_fn(_resume(step_fn, model, ids, prefix))
             for _ in range(max_new_tokens):
+                step: list[int] | None
                 if matcher is not None and bitmask is not None:
-                    lt.fill_next_token_bitmask(matcher, bitmask, 0)
-                    tok = step_fn.best_allowed(hidden, bitmask[0], self._lltok.vocab_size)
+                    step = self.grammar_step(matcher, step_fn, hidden, bitmask, eos, max_new_tokens - len(out))
                 else:
                     tok = int(torch.argmax(step_fn.logits(hidden), dim=-1))
-                if tok in eos:
+                    step = None if tok in eos else [tok]
+                if step is None:
                     break
-                step = [tok]
-                if matcher is not None:
-                    if not matcher.consume_token(tok):  # pragma: no cover - the mask forbids this
-                        break
-                    if not matcher.is_stopped():
-                        # fast-forward: tokens the grammar forces (the rest of a name only one scene name
-                        # starts with, a keyword) go through the model in one call instead of one each
-                        forced = [t for t in matcher.compute_ff_tokens()[: max_new_tokens - len(out) - 1]
-                                  if t not in eos]
-                        step += forced[: matcher.try_consume_tokens(forced)] if forced else []
                 out += step
                 if len(out) >= max_new_tokens or (matcher is not None and matcher.is_stopped()):
                     break
                 hidden = step_fn(step)
-        if keep is not None and len(prompt_ids) > 1 and step_fn.cache is not None:
-            extra = int(step_fn.cache.get_seq_length()) - (len(prompt_ids) - 1)  # the answer and last prompt token
-            if extra > 0:
-                step_fn.cache.crop(-extra)  # transformers 5: a negative count removes that many from the end
-            keep.append(PromptPrefix(model, tuple(prompt_ids[:-1]), step_fn.cache))
+        keep_prompt(keep, step_fn, model, prompt_ids)
         return str(self.tokenizer.decode(out, skip_special_tokens=True))
+
+    def grammar_step(self, matcher: Any, step_fn: Stepper, state: Any, bitmask: Any, eos: set[int],
+                     budget: int) -> list[int] | None:
+        """The next greedy step under ``matcher`` (which consumes it): the best allowed token for
+        ``state``, then the tokens the grammar forces after it (the rest of a name only one scene name
+        starts with, a keyword), which go through the model in one call instead of one each; at most
+        ``budget`` tokens.  ``None`` at EOS."""
+        import llguidance.torch as lt
+
+        lt.fill_next_token_bitmask(matcher, bitmask, 0)
+        tok = step_fn.best_allowed(state, bitmask[0], self._lltok.vocab_size)
+        if tok in eos or not matcher.consume_token(tok):  # the mask forbids the latter
+            return None
+        step = [tok]
+        if not matcher.is_stopped():
+            forced = [t for t in matcher.compute_ff_tokens()[: budget - 1] if t not in eos]
+            step += forced[: matcher.try_consume_tokens(forced)] if forced else []
+        return step
 
     def prompt_prefix(self, model: Any, prompt_ids: Sequence[int]) -> PromptPrefix:
         """The keys and values of ``prompt_ids`` (a prompt's fixed opening: system message, field name),
@@ -300,9 +306,7 @@ class GrammarDecoder:
         import llguidance.torch as lt
         import torch
 
-        root = self._llg.LLMatcher(self._lltok, self._llg.LLMatcher.grammar_from_lark(grammar))
-        if root.is_error():
-            raise ConfigError(f"decoding grammar rejected by llguidance: {root.get_error()}")
+        root = self.matcher(grammar)
         eos = set(eos_ids) | {self._lltok.eos_token}
         step_fn = Stepper(model, split=True)
         bitmask = lt.allocate_token_bitmask(beams, self._lltok.vocab_size)
@@ -365,19 +369,10 @@ class GrammarLogitsProcessor:
     def __init__(self, decoder: GrammarDecoder, grammars: Sequence[str | None], eos_id: int | None = None) -> None:
         import llguidance.torch as lt
 
-        llg = decoder._llg
         self._lt = lt
         self._vocab = int(decoder._lltok.vocab_size)
         self.eos_id = int(decoder._lltok.eos_token if eos_id is None else eos_id)
-        self.matchers: list[Any] = []
-        for g in grammars:
-            if g is None:
-                self.matchers.append(None)
-                continue
-            m = llg.LLMatcher(decoder._lltok, llg.LLMatcher.grammar_from_lark(g))
-            if m.is_error():
-                raise ConfigError(f"decoding grammar rejected by llguidance: {m.get_error()}")
-            self.matchers.append(m)
+        self.matchers: list[Any] = [None if g is None else decoder.matcher(g) for g in grammars]
         self._bitmask = lt.allocate_token_bitmask(len(self.matchers), self._vocab)
         self._prompt_len: int | None = None
         self.rejected = 0  # tokens a matcher refused (0 unless something bypassed the mask)
@@ -413,6 +408,14 @@ class GrammarLogitsProcessor:
         mask_disallowed(sub, self._bitmask[live].to(scores.device), self._vocab)
         scores[idx] = sub
         return scores
+
+
+def keep_prompt(keep: list[PromptPrefix] | None, step_fn: Stepper, model: Any, prompt_ids: Sequence[int]) -> None:
+    """Append to ``keep`` the prompt's keys and values (all but its last token) from ``step_fn``'s cache,
+    the answer dropped: a ``prefix`` for a beam search on the same prompt."""
+    if keep is not None and len(prompt_ids) > 1 and step_fn.cache is not None:
+        step_fn.crop(len(prompt_ids) - 1)
+        keep.append(PromptPrefix(model, tuple(prompt_ids[:-1]), step_fn.cache))
 
 
 def _resume(step_fn: Stepper, model: Any, ids: list[int], prefix: PromptPrefix | None) -> list[int]:

@@ -16,7 +16,7 @@ import copy
 from collections.abc import Sequence
 from typing import Any
 
-from robosr.lm.constrained import GrammarDecoder, PromptPrefix, _resume
+from robosr.lm.constrained import GrammarDecoder, PromptPrefix, _resume, keep_prompt
 from robosr.lm.stepper import Stepper
 
 
@@ -29,12 +29,8 @@ def drafted_generate(decoder: GrammarDecoder, model: Any, draft: Any, prompt_ids
     import llguidance.torch as lt
     import torch
 
-    llg, lltok = decoder.llguidance, decoder.lltokenizer
-    matcher = llg.LLMatcher(lltok, llg.LLMatcher.grammar_from_lark(grammar))
-    if matcher.is_error():
-        from robosr.errors import ConfigError
-
-        raise ConfigError(f"decoding grammar rejected by llguidance: {matcher.get_error()}")
+    lltok = decoder.lltokenizer
+    matcher = decoder.matcher(grammar)
     target, drafter = Stepper(model, split=True), Stepper(draft, split=True)
     if not (target.split and drafter.split):  # only plain-head models score allowed rows: decode plainly
         return decoder.generate(model, prompt_ids, grammar, max_new_tokens=max_new_tokens, eos_ids=eos_ids,
@@ -58,15 +54,9 @@ def drafted_generate(decoder: GrammarDecoder, model: Any, draft: Any, prompt_ids
             proposal: list[int] = []
             forced_at: set[int] = set()  # positions the grammar forced: taken as they are, as generate does
             while len(out) + len(proposal) < max_new_tokens:
-                lt.fill_next_token_bitmask(m, bitmask, 0)
-                tok = drafter.best_allowed(draft_state, bitmask[0], vocab)
-                if tok in eos or not m.consume_token(tok):
+                step = decoder.grammar_step(m, drafter, draft_state, bitmask, eos, max_new_tokens - len(out) - len(proposal))
+                if step is None:
                     break
-                step = [tok]
-                if not m.is_stopped():
-                    forced = [t for t in m.compute_ff_tokens()[: max_new_tokens - len(out) - len(proposal) - 1]
-                              if t not in eos]
-                    step += forced[: m.try_consume_tokens(forced)] if forced else []
                 forced_at.update(range(len(proposal) + 1, len(proposal) + len(step)))
                 proposal += step
                 if m.is_stopped():
@@ -101,7 +91,5 @@ def drafted_generate(decoder: GrammarDecoder, model: Any, draft: Any, prompt_ids
             have = min(int(drafter.cache.get_seq_length()), len(seen) - 1)
             drafter.crop(have)
             draft_state = drafter(seen[have:])
-    if keep is not None and len(prompt_ids) > 1 and target.cache is not None:
-        target.crop(len(prompt_ids) - 1)
-        keep.append(PromptPrefix(model, tuple(prompt_ids[:-1]), target.cache))
+    keep_prompt(keep, target, model, prompt_ids)
     return str(decoder.tokenizer.decode(out, skip_special_tokens=True))

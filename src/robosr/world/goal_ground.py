@@ -70,7 +70,7 @@ def ground_names(goal: Goal, graph: SceneGraph) -> Goal:
         if isinstance(c, Located | NotLocated):
             tgt = res(c.target) if isinstance(c.target, str) else tuple(res(t) for t in c.target)
             if tgt == () and isinstance(c, Located):
-                problems.append(GroundingProblem(ProblemKind.TOO_FEW_TARGETS, "{}", ("1",)))
+                problems.append(GroundingProblem(ProblemKind.TOO_FEW_TARGETS, "{}"))
             subj = subject(c.subject, isinstance(c, Located))
             if isinstance(c, Located):
                 container(c.relation, (tgt,) if isinstance(tgt, str) else tgt, subj)

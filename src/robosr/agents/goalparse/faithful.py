@@ -362,9 +362,10 @@ def _unasked(words: list[str], graph: SceneGraph, named: set[str], sides: dict[s
         if stray:
             out.append(f"{', '.join(stray)} moves, but the instruction names neither it nor its kind")
     places = sides["target"] | sides["source"] | sides["state"]
+    parents = {graph.parent_of(p) for p in places}  # "the cabinet" named, its drawer in the goal
     for n in sorted(named - places - sides["subject"]):
         node = graph.node(n)
-        if not node.affordances.movable and _kind_of(node) in _TARGET_KINDS and n not in {graph.parent_of(p) for p in places}:
+        if not node.affordances.movable and _kind_of(node) in _TARGET_KINDS and n not in parents:
             out.append(f"{n} is named, but the goal has no place for it")
     return out
 

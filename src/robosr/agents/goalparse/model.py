@@ -11,7 +11,8 @@ instruction's closed-class words (:mod:`robosr.agents.goalparse.faithful`); when
 unexplained, or does not ground, a constrained beam search (``beams``, reading the prompt from the
 greedy pass's cache) offers alternatives, and the best one that grounds and passes is taken; failing
 that, a greedy pass and then a beam search with the targets narrowed to those the instruction names by
-colour or drawer level and the colours to those it gives to objects; else the greedy answer stands.  Right answers almost always pass, so the search costs nothing on them.
+colour, drawer level or kind and the colours to those it gives to objects; else the grounded answer
+with the fewest complaints.  Right answers almost always pass, so the search costs nothing on them.
 """
 
 from __future__ import annotations
@@ -166,16 +167,17 @@ class ModelGoalParser:
                     return dataclasses.replace(cand, detail=f"beam alternative to {text!r}, which {why}")
             narrowed = self._grammar(instruction, graph, narrow=True)
             if narrowed is not None:  # last: the targets and colours limited to those the instruction names
-                alts = [self._greedy(ids, narrowed, prompt)]
-                if passing(alts[0]) is None:  # and the narrowed grammar's own beams
-                    alts = [a for a, _ in self.decoder.nbest(self.lm.model, ids, narrowed, beams=self.cfg.beams,
-                                                             prefix=prompt, max_new_tokens=self.cfg.max_new_tokens,
-                                                             eos_ids=self.lm.eos_ids)]
-                for alt in alts:
-                    if (cand := passing(alt)) is not None:
-                        return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, "
-                                                                f"as {text!r} and its beam alternatives were found "
-                                                                f"wanting: it {why}")
+                cand = passing(self._greedy(ids, narrowed, prompt))
+                if cand is None:  # the narrowed grammar's own beams
+                    for alt, _score in self.decoder.nbest(self.lm.model, ids, narrowed, beams=self.cfg.beams,
+                                                          prefix=prompt, max_new_tokens=self.cfg.max_new_tokens,
+                                                          eos_ids=self.lm.eos_ids):
+                        if (cand := passing(alt)) is not None:
+                            break
+                if cand is not None:
+                    return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, as "
+                                                            f"{text!r} and its beam alternatives were found wanting: "
+                                                            f"it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
         if tried:
