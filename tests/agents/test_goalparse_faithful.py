@@ -154,7 +154,7 @@ def test_typo_mending_leaves_real_words_alone() -> None:
 
 
 def test_named_targets_are_those_named_by_colour_level_or_kind(scene) -> None:  # type: ignore[no-untyped-def]
-    from robosr.agents.goalparse.faithful import named_targets
+    from robosr.agents.goalparse.repair import named_targets
     from robosr.prompts.goals import scene_roles
 
     targets = scene_roles(scene)[1]

@@ -90,8 +90,8 @@ def decoding_grammar(names: Sequence[str], kinds: Sequence[str], colours: Sequen
         rules = rules.replace(old, new)
     if openable is not None and not openable:  # nothing opens here: no state conditions at all
         rules = "\n".join(ln for ln in rules.splitlines() if "SNAME STATE" not in ln) + "\n"
-    # a set of places is never empty: "x in one of {}" names nowhere to go
-    rules += 'mnameset: "{" [MNAME ("," MNAME)*] "}"\ntnameset: "{" TNAME ("," TNAME)* "}"\n'
+    # a set is never empty: "x in one of {}" names nowhere to go, "each of {} in ..." nothing to move
+    rules += 'mnameset: "{" MNAME ("," MNAME)* "}"\ntnameset: "{" TNAME ("," TNAME)* "}"\n'
 
     lines = []
     for ln in rules.splitlines():

@@ -17,8 +17,10 @@ check can, from closed-class words only (no scene names, no sentence patterns):
   target's when the instruction gives that colour to no container ("the box of its colour"); and
   where every mention of a kind has colours ("the red blocks"), what moves of it must have them;
 - a drawer picked by level ("the top drawer", "the third drawer from the bottom") must be in the goal;
-- a plural means all of them ("the blue blocks" is every blue cube, not one by name), unless a number,
-  a partitive, a vague quantity, an exclusion or a restriction after the noun says otherwise;
+- a plural means all of them ("the blue blocks" is every blue cube, not one by name; "the white ones"
+  every white thing of the kind last named), unless a number, a partitive, a vague quantity, an
+  exclusion or a restriction after the noun says otherwise; and a number says how many ("the six
+  mugs"), where every mention of that kind has one;
 - where the goal sends things to places of two kinds (boxes and drawers), each must be spoken of;
 - a state condition (``drawer_low closed``) needs an open/close word in the instruction, and an
   open/close request ("and close it afterwards") needs a state condition.
@@ -31,7 +33,7 @@ choose among beam-search alternatives, keeping its greedy answer when none passe
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from itertools import pairwise
 
 from robosr.agents.interpreter.lexicon import (
@@ -251,6 +253,8 @@ def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
     a coloured one ("the red cubes and mugs": are the mugs red?)."""
     for i, w in enumerate(words):
         kind, plural = KINDS.get(w, ("", False))
+        if w == "ones":  # "the white ones": the kind last spoken of, when a colour says which
+            kind = _antecedent(words, i)
         if not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
             continue
         found: set[str] = set()
@@ -276,9 +280,69 @@ def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
                 break
             j -= 1
         after = words[i + 1:i + 2]
+        if w == "ones" and not found:
+            continue  # "the ones on the table": which, the scene decides
         if not partial and (plural or every) and not (after and after[0] in _POSTMODIFIERS) \
-                and "ones" not in words[i + 1:]:
+                and (w == "ones" or "ones" not in words[i + 1:]):
             yield kind, found
+
+
+def _every(words: list[str], i: int) -> bool:
+    """ "every drawer", "all the drawers", "each of the drawers" (not "all cups -> drawer_high")."""
+    j = i - 1
+    while j >= 0 and (words[j] in DETERMINERS or words[j] in MODIFIERS or words[j] == "of"):
+        j -= 1
+    return j >= 0 and words[j] in ("every", "each", "all")
+
+
+def _antecedent(words: list[str], i: int) -> str:
+    """The kind of movable thing last named before ``words[i]`` ("of the blocks, ... the white ones")."""
+    for w in reversed(words[:i]):
+        kind = KINDS.get(w, ("", False))[0]
+        if kind and kind != "item" and kind not in CONTAINER_KINDS:
+            return kind
+    return ""
+
+
+def _counted(words: list[str], graph: SceneGraph, moved: set[str]) -> list[str]:
+    """A number on a kind of movable thing ("the six mugs", "all 3 yellow cups", "two of the blocks")
+    is how many of them move, where every mention of that kind carries one and the scene has that many;
+    "one" is left alone (it is also a pronoun)."""
+    need: dict[tuple[str, frozenset[str]], int] = {}
+    uncounted: set[str] = set()
+    restricted: set[str] = set()  # "five cups which are yellow": counted over the kind, whatever the colour
+    for i, w in enumerate(words):
+        kind = KINDS.get(w, ("", False))[0]
+        if not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
+            continue
+        n, cols, j = 0, set(), i - 1
+        while j >= 0 and (words[j] in COLOURS or words[j] in MODIFIERS or words[j] in DETERMINERS or words[j] in
+                          NUMBERS or words[j].isdigit() or words[j] in ("of", "all", "and", ",")):
+            x = words[j]
+            if x in COLOURS:
+                cols.add(COLOURS[x])
+            elif x in NUMBERS or x.isdigit():
+                n = NUMBERS[x] if x in NUMBERS else int(x)  # the outermost: "two of the three cubes" is two
+            j -= 1
+        if n >= 2:
+            need[kind, frozenset(cols)] = need.get((kind, frozenset(cols)), 0) + n
+            if words[i + 1:i + 2] and words[i + 1] in _POSTMODIFIERS:
+                restricted.add(kind)
+        else:
+            uncounted.add(kind)
+    for kind in restricted:
+        total = sum(n for (k, _), n in need.items() if k == kind)
+        need = {key: n for key, n in need.items() if key[0] != kind} | {(kind, frozenset()): total}
+    out = []
+    for (kind, want), n in need.items():
+        if kind in uncounted:
+            continue
+        pool = [x.id for x in graph.nodes if x.affordances.movable and _kind_of(x) == kind
+                and (not want or set(x.colours) & want)]
+        m = sum(1 for x in pool if x in moved)
+        if len(pool) >= n and m != n:
+            out.append(f"{n} {'/'.join(sorted(want))} {kind}s are asked for, but {m} move".replace("  ", " "))
+    return out
 
 
 def _matches_colours(words: list[str]) -> bool:
@@ -288,23 +352,35 @@ def _matches_colours(words: list[str]) -> bool:
     return boxes and bool(COLOUR_NOUNS & set(words) or {"matching", "matches", "match", "same"} & set(words))
 
 
-def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -> list[str]:
+def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -> dict[str, list[str]]:
     """A plural mention means all of them: "the blue blocks" is every blue cube, not one by name.  Not
     checked where the goal picks from a place (``every cube in red_box``: "the cubes in the red box"),
     the instruction excludes anything, or matches colours."""
     if any(s.located for s, _ in _selectors(goal)) or any(w in _EXCEPT or w == "but" for w in words):
-        return []
+        return {}
     if _matches_colours(words):
-        return []  # "each cube in the box of its colour": those without a box of theirs stay
+        return {}  # "each cube in the box of its colour": those without a box of theirs stay
     phrased = {n for p, n in scene_phrases(graph).items() if len(p) > 1}  # "the red mugs" and the red coffee mug?
-    out = []
+    out = {}
     for kind, cols in _plural_mentions(words):
         left = sorted(n.id for n in graph.nodes if n.affordances.movable and _kind_of(n) == kind
                       and (not cols or set(n.colours) & cols) and n.id not in moved and n.id not in phrased)
         if left:
             what = f"{'/'.join(sorted(cols))} {kind}s" if cols else f"{kind}s"
-            out.append(f"all the {what} are named, but {', '.join(left)} do not move")
-    return list(dict.fromkeys(out))
+            out[f"all the {what} are named, but {', '.join(left)} do not move"] = left
+    return out
+
+
+def left_out(instruction: str, goal: Goal, graph: SceneGraph) -> list[str]:
+    """The objects a plural of the instruction asks for ("the cubes") that ``goal`` does not move: what
+    :func:`robosr.agents.goalparse.repair.completed` adds to an answer that forgot one."""
+    sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
+    try:
+        _sides(goal, graph, sides)
+    except GoalError:
+        return []
+    found = _maximal(_content_words(instruction, graph), goal, graph, sides["moved"])
+    return list(dict.fromkeys(n for left in found.values() for n in left))
 
 
 def _unspoken_places(words: list[str], graph: SceneGraph, targets: set[str]) -> list[str]:
@@ -427,7 +503,7 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
             missing.append(f"kind word {w!r}")
         elif kind in _TARGET_KINDS and kind in present_places and kind not in place_kinds and not _excepted(words, i):
             missing.append(f"no {kind} in the goal for {w!r}")
-        if kind == "drawer" and {"every", "each", "all"} & set(words[max(0, i - 2):i]) and not _excepted(words, i):
+        if kind == "drawer" and _every(words, i) and not _excepted(words, i):
             left = {n.id for n in graph.nodes if n.category == "drawer"} - places
             if left:  # "every drawer should get ...": each of them is in the goal
                 missing.append(f"every drawer is spoken of, but {', '.join(sorted(left))} is not in the goal")
@@ -445,6 +521,7 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
     pairs = set(pairwise(words))
     missing += _colour_bound(words, graph, sides["moved"])
     missing += _maximal(words, goal, graph, sides["moved"])
+    missing += _counted(words, graph, sides["moved"])
     missing += _unspoken_places(words, graph, sides["target"])
     missing += _unasked(words, graph, _named(instruction, graph), sides)
     if sides["state"] and not any(w.startswith(_STATE_STEMS) for w in words) and not pairs & set(_STATE_PHRASES):
@@ -452,34 +529,3 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
     if not sides["state"] and _toggle_request([_spelled(w) for w in tokenize(instruction)], graph):
         missing.append("an open/close request no state condition answers")
     return tuple(dict.fromkeys(missing))
-
-
-def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -> list[str]:
-    """The ``targets`` the instruction names by colour ("the blue tub"), drawer level ("the third
-    drawer from the top") or kind alone ("every drawer": all the drawers); empty when it names none
-    that way or all of them.  A last narrowing of
-    the decoding grammar, for when neither the greedy answer nor a beam alternative passes."""
-    words = _content_words(instruction, graph)
-    named: set[str] = set()
-    for i, w in enumerate(words):
-        colour, kind = COLOURS.get(w), _kind_after(words, i)
-        if colour and kind in ("box", "table") and not _excepted(words, i):
-            named |= {n.id for n in graph.nodes if n.colours[:1] == (colour,) and _kind_of(n) == kind}
-        level = _drawer_position(words, i)
-        if level:
-            named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}
-        elif (kind := KINDS.get(w, ("", False))[0]) in _TARGET_KINDS and not colour and not _excepted(words, i) \
-                and (i == 0 or not (words[i - 1] in COLOURS or _drawer_position(words, i - 1))):
-            # a place kind with no colour or level of its own ("every drawer", "the cabinet"): all of them
-            kinds = {"drawer"} if kind == "cabinet" else {kind}
-            named |= {n.id for n in graph.nodes if _kind_of(n) in kinds}
-    kept = [t for t in targets if t in named]
-    return kept if 0 < len(kept) < len(targets) else []
-
-
-def named_colours(instruction: str, graph: SceneGraph) -> list[str]:
-    """The colours the instruction gives to objects, not to containers ("the red bin is where the
-    yellow mugs go" -> yellow), in order: the other half of that last narrowing."""
-    words = _content_words(instruction, graph)
-    return list(dict.fromkeys(COLOURS[w] for i, w in enumerate(words)
-                              if w in COLOURS and _kind_after(words, i) not in _TARGET_KINDS))

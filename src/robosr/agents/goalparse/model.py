@@ -11,13 +11,16 @@ instruction's closed-class words (:mod:`robosr.agents.goalparse.faithful`); when
 unexplained, or does not ground, a constrained beam search (``beams``, reading the prompt from the
 greedy pass's cache) offers alternatives, and the best one that grounds and passes is taken; failing
 that, a greedy pass and then a beam search with the targets narrowed to those the instruction names by
-colour, drawer level or kind and the colours to those it gives to objects; else the grounded answer
-with the fewest complaints.  Right answers almost always pass, so the search costs nothing on them.
+colour, drawer level or kind and the colours to those it gives to objects; then answers mended
+without the model (:mod:`~robosr.agents.goalparse.repair`: an object a plural asks for added to the
+group of its colour, a line that does not ground dropped); else the grounded answer with the fewest
+complaints.  Right answers almost always pass, so the search costs nothing on them.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from typing import TYPE_CHECKING, ClassVar
@@ -93,7 +96,7 @@ class ModelGoalParser:
         """The decoding grammar (``None`` when unconstrained; ``narrow``: only the targets the instruction
         names by colour or level and the colours it gives to objects, and only the movable things of
         those colours or none; ``None`` if it names neither)."""
-        from robosr.agents.goalparse.faithful import named_colours, named_targets
+        from robosr.agents.goalparse.repair import named_colours, named_targets
         from robosr.lm.constrained import decoding_grammar
 
         if not self.cfg.constrained:
@@ -130,20 +133,42 @@ class ModelGoalParser:
         return self.decoder.nbest(self.lm.model, self._prompt(instruction, graph), grammar, beams=self.cfg.beams,
                                   prefix=self.prefix, max_new_tokens=self.cfg.max_new_tokens, eos_ids=self.lm.eos_ids)
 
+    @staticmethod
+    def _mended(instruction: str, graph: SceneGraph, tried: list[tuple[int, GoalParse]], ungrounded: list[str],
+                passing: Callable[[str], GoalParse | None]) -> GoalParse | None:
+        """The first answer mended without the model that passes the check: a grounded one given the
+        objects its plurals leave out (fewest complaints first), else one that did not ground less a
+        line (:mod:`robosr.agents.goalparse.repair`)."""
+        from robosr.agents.goalparse.repair import completed, pruned
+        from robosr.world.goal_text import render_goal
+
+        for _n, cand in sorted(tried, key=lambda t: t[0]):
+            goal = completed(instruction, cand.goal, graph) if cand.goal is not None else None
+            if goal is not None and (fixed := passing(render_goal(goal))) is not None:
+                return dataclasses.replace(fixed, detail=f"{cand.text!r} completed with what its plurals left out")
+        for text in dict.fromkeys(ungrounded):
+            for shorter in pruned(text):
+                if (fixed := passing(shorter)) is not None:
+                    return dataclasses.replace(fixed, detail=f"{text!r} less the line that did not ground")
+        return None
+
     def parse(self, instruction: str, graph: SceneGraph) -> GoalParse:
         """The greedy answer; when it does not ground or leaves instruction words unexplained
         (:func:`~robosr.agents.goalparse.faithful.unaccounted`), the first alternative that grounds
         and explains them: from a beam search, then from a greedy pass and a beam search under the
-        narrowed grammar.  When none does, the grounded answer that leaves the fewest complaints, the
+        narrowed grammar; then an answer mended without the model (:meth:`_mended`).  When none
+        passes, the grounded answer that leaves the fewest complaints, the
         earliest (the greedy one first) on a tie.  The prompt and grammar are built once; the beams and
         the narrowed passes reuse the greedy pass's keys and values of the prompt."""
         from robosr.agents.goalparse.faithful import unaccounted
 
         tried: list[tuple[int, GoalParse]] = []  # grounded answers found wanting, with their complaint count
+        ungrounded: list[str] = []  # answers that do not ground
 
         def passing(alt: str) -> GoalParse | None:
             cand = from_goal_text(self.name, alt, graph)
             if cand.goal is None:
+                ungrounded.append(alt)
                 return None
             left = unaccounted(instruction, cand.goal, graph)
             tried.append((len(left), cand))
@@ -159,6 +184,8 @@ class ModelGoalParser:
                 return out
             if out.goal is not None:
                 tried.append((len(missing), out))
+            else:
+                ungrounded.append(text)
             why = f"left {', '.join(missing)} unexplained" if out.ok else f"does not ground ({out.detail})"
             prompt = kept[0] if kept else self.prefix
             for alt, _score in self.decoder.nbest(self.lm.model, ids, grammar, beams=self.cfg.beams, prefix=prompt,
@@ -178,6 +205,10 @@ class ModelGoalParser:
                     return dataclasses.replace(cand, detail=f"decoded with the named targets and colours only, as "
                                                             f"{text!r} and its beam alternatives were found wanting: "
                                                             f"it {why}")
+            mended = self._mended(instruction, graph, tried, ungrounded, passing)
+            if mended is not None:
+                return dataclasses.replace(mended, detail=f"{mended.detail}, as {text!r} and every decoded "
+                                                          f"alternative were found wanting: it {why}")
         except ConfigError as exc:
             return GoalParse(self.name, None, "", RefusalReason.BACKEND, str(exc))
         if tried:

@@ -1,0 +1,119 @@
+"""Repairs of a model's answer that :mod:`~robosr.agents.goalparse.faithful` finds wanting.
+
+:class:`~robosr.agents.goalparse.model.ModelGoalParser` tries them in order once the greedy answer and
+its beam alternatives fail: a grammar narrowed to the places and colours the instruction names
+(:func:`named_targets`, :func:`named_colours`), then answers mended without the model: one that forgot
+an object a plural asks for gets it in the group of its colour (:func:`completed`: "the cubes and mugs
+of one colour" with the blue cube left out), and one that does not ground loses the line that fails
+(:func:`pruned`: ``red_tray in red_tray`` written for a colour with nothing to move).  A mended answer
+is taken only when it passes the check.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from robosr.agents.goalparse.faithful import (
+    _TARGET_KINDS,
+    _content_words,
+    _drawer_position,
+    _excepted,
+    _kind_after,
+    _kind_of,
+    left_out,
+)
+from robosr.agents.interpreter.lexicon import COLOURS, KINDS
+from robosr.schema.graph import SceneGraph
+from robosr.world.goal_text import only_conditions
+from robosr.world.goals import Assignment, Condition, Goal, Located, Selector, Subject
+
+
+def _members(s: Subject) -> tuple[str, ...] | None:
+    """The names a subject lists (``milk``, ``{a, b}``); ``None`` for a selection by properties."""
+    if isinstance(s, str):
+        return (s,)
+    return None if s.filtered or s.names is None else s.names
+
+
+def _all_of(s: Subject, graph: SceneGraph, colours: tuple[str, ...]) -> bool:
+    """Whether ``s`` lists names, all of objects coloured ``colours``."""
+    m = _members(s)
+    return bool(m) and all(x in graph and graph.node(x).colours == colours for x in m or ())
+
+
+def _with(s: Subject, name: str) -> Selector:
+    members = _members(s) or ()
+    return Selector(names=(*members, name))
+
+
+def completed(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
+    """``goal`` with each object it leaves out of a plural (:func:`~robosr.agents.goalparse.faithful.left_out`)
+    added where the other objects of its one colour go: the one group or listed subject whose members
+    all have that colour.  ``None`` when nothing is left out or some left-out object has no such place
+    (none, or more than one)."""
+    missing = left_out(instruction, goal, graph)
+    if not missing:
+        return None
+    conds: list[Condition] = list(goal.conditions)
+    for name in missing:
+        colours = graph.node(name).colours if name in graph else ()
+        if len(colours) != 1:
+            return None
+        spots: list[tuple[int, int | None]] = [(k, None) for k, c in enumerate(conds) if isinstance(c, Located)
+                 and _all_of(c.subject, graph, colours)]
+        spots += [(k, j) for k, c in enumerate(conds) if isinstance(c, Assignment)
+                  for j, g in enumerate(c.groups) if _all_of(g, graph, colours)]
+        if len(spots) != 1:
+            return None
+        k, j = spots[0]
+        c = conds[k]
+        if isinstance(c, Located):
+            conds[k] = Located(_with(c.subject, name), c.relation, c.target)
+        elif isinstance(c, Assignment) and j is not None:
+            new = Assignment(tuple(_with(g, name) if i == j else g for i, g in enumerate(c.groups)), c.relation,
+                             c.targets, c.distinct)
+            conds[k] = new
+            only = only_conditions(c) if c.distinct else []
+            if only and conds[k + 1:k + 1 + len(only)] == only:  # "only": the new member may be there too
+                conds[k + 1:k + 1 + len(only)] = only_conditions(new)
+    return Goal(tuple(conds), goal.description)
+
+
+def pruned(text: str) -> list[str]:
+    """``text`` less one of its lines, each way round, for an answer that does not ground: the model
+    sometimes writes a clause about nothing (``red_tray in red_tray``) next to the right ones."""
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if len(lines) < 2:
+        return []
+    return ["\n".join(lines[:i] + lines[i + 1:]) for i in range(len(lines))]
+
+
+def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -> list[str]:
+    """The ``targets`` the instruction names by colour ("the blue tub"), drawer level ("the third
+    drawer from the top") or kind alone ("every drawer": all the drawers); empty when it names none
+    that way or all of them.  A last narrowing of
+    the decoding grammar, for when neither the greedy answer nor a beam alternative passes."""
+    words = _content_words(instruction, graph)
+    named: set[str] = set()
+    for i, w in enumerate(words):
+        colour, kind = COLOURS.get(w), _kind_after(words, i)
+        if colour and kind in ("box", "table") and not _excepted(words, i):
+            named |= {n.id for n in graph.nodes if n.colours[:1] == (colour,) and _kind_of(n) == kind}
+        level = _drawer_position(words, i)
+        if level:
+            named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}
+        elif (kind := KINDS.get(w, ("", False))[0]) in _TARGET_KINDS and not colour and not _excepted(words, i) \
+                and (i == 0 or not (words[i - 1] in COLOURS or _drawer_position(words, i - 1))):
+            # a place kind with no colour or level of its own ("every drawer", "the cabinet"): all of them
+            kinds = {"drawer"} if kind == "cabinet" else {kind}
+            named |= {n.id for n in graph.nodes if _kind_of(n) in kinds}
+    kept = [t for t in targets if t in named]
+    return kept if 0 < len(kept) < len(targets) else []
+
+
+def named_colours(instruction: str, graph: SceneGraph) -> list[str]:
+    """The colours the instruction gives to objects, not to containers ("the red bin is where the
+    yellow mugs go" -> yellow), in order: the other half of that last narrowing."""
+    words = _content_words(instruction, graph)
+    return list(dict.fromkeys(COLOURS[w] for i, w in enumerate(words)
+                              if w in COLOURS and _kind_after(words, i) not in _TARGET_KINDS))
