@@ -54,6 +54,13 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
      "red_cube1 in drawer_high"),
     ("put the red cube in drawer_high, then shut drawer_high", "red_cube1 in drawer_high\ndrawer_high closed",
      "red_cube1 in drawer_high"),
+    # a number on a kind is how many of them move
+    ("put the three mugs into the red box", "every mug in red_box", "{red_mug1, blue_mug1} in red_box"),
+    ("the yellow box should get the 2 mugs which are red or blue", "{red_mug1, blue_mug1} in yellow_box",
+     "every mug in yellow_box"),
+    # "the blue and yellow ones": every one of those colours, of the kind last named
+    ("the cubes: the red box takes the blue and the yellow ones", "{blue_cube1, yellow_cube1} in red_box",
+     "blue_cube1 in red_box"),
     # what an exclusion leaves out must not move
     ("put every cube but not the yellow ones into the blue box", "every cube except yellow in blue_box",
      "every cube in blue_box"),
@@ -151,26 +158,3 @@ def test_typo_mending_leaves_real_words_alone() -> None:
     assert [_spelled(w) for w in ("whtie", "yelolw", "excpet", "cbues")] == ["white", "yellow", "except", "cubes"]
     assert [_spelled(w) for w in ("place", "that", "then", "apiece", "red")] == ["place", "that", "then", "apiece",
                                                                               "red"]
-
-
-def test_named_targets_are_those_named_by_colour_level_or_kind(scene) -> None:  # type: ignore[no-untyped-def]
-    from robosr.agents.goalparse.repair import named_targets
-    from robosr.prompts.goals import scene_roles
-
-    targets = scene_roles(scene)[1]
-    assert named_targets("the blue crate should get the red cube", scene, targets) == ["blue_box"]
-    assert named_targets("the red cube goes in the second drawer from the bottom", scene, targets) == [
-        "short_cabinet/drawer_middle"]
-    assert named_targets("put the red cube somewhere", scene, targets) == []  # names none: no narrowing
-    assert named_targets("put every cube except the blue ones in the red box", scene, targets) == ["red_box"]
-    drawers = [t for t in targets if "/drawer_" in t]  # by id, as levels are
-    assert set(named_targets("every drawer should get the cubes of one colour", scene, targets)) == set(drawers)
-    assert set(named_targets("put the red cube in the cabinet", scene, targets)) == set(drawers)
-    assert named_targets("put the red cube in the top drawer", scene, targets) == ["short_cabinet/drawer_high"]
-
-
-def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignore[no-untyped-def]
-    from robosr.agents.goalparse.faithful import named_colours
-
-    assert named_colours("the yellow crate should get the red and the blue cubes", scene) == ["red", "blue"]
-    assert named_colours("put everything in the yellow box", scene) == []

@@ -35,10 +35,19 @@ def _members(s: Subject) -> tuple[str, ...] | None:
     return None if s.filtered or s.names is None else s.names
 
 
-def _all_of(s: Subject, graph: SceneGraph, colours: tuple[str, ...]) -> bool:
-    """Whether ``s`` lists names, all of objects coloured ``colours``."""
+def _colour(s: Subject, graph: SceneGraph) -> tuple[str, ...] | None:
+    """The one colour of everything ``s`` picks (a list of names, or a selector by colour), else ``None``."""
     m = _members(s)
-    return bool(m) and all(x in graph and graph.node(x).colours == colours for x in m or ())
+    if m is None:
+        return (s.colour,) if isinstance(s, Selector) and s.colour else None
+    found = {graph.node(x).colours for x in m if x in graph}
+    return found.pop() if len(found) == 1 and len(m) == len([x for x in m if x in graph]) else None
+
+
+def _by_colour(subjects: Sequence[Subject], graph: SceneGraph) -> bool:
+    """Whether ``subjects`` sort things by colour: two or more, each of one colour, no two alike."""
+    found = [_colour(s, graph) for s in subjects]
+    return len(found) >= 2 and None not in found and len(set(found)) == len(found)
 
 
 def _with(s: Subject, name: str) -> Selector:
@@ -48,9 +57,10 @@ def _with(s: Subject, name: str) -> Selector:
 
 def completed(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
     """``goal`` with each object it leaves out of a plural (:func:`~robosr.agents.goalparse.faithful.left_out`)
-    added where the other objects of its one colour go: the one group or listed subject whose members
-    all have that colour.  ``None`` when nothing is left out or some left-out object has no such place
-    (none, or more than one)."""
+    added where the other objects of its one colour go, where the goal sorts by colour: the group of
+    that colour in an assignment whose groups each have a colour of their own, or the listed subject of
+    that colour among located conditions that do.  ``None`` when nothing is left out or some left-out
+    object has no such place (none, or more than one)."""
     missing = left_out(instruction, goal, graph)
     if not missing:
         return None
@@ -59,10 +69,13 @@ def completed(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
         colours = graph.node(name).colours if name in graph else ()
         if len(colours) != 1:
             return None
-        spots: list[tuple[int, int | None]] = [(k, None) for k, c in enumerate(conds) if isinstance(c, Located)
-                 and _all_of(c.subject, graph, colours)]
-        spots += [(k, j) for k, c in enumerate(conds) if isinstance(c, Assignment)
-                  for j, g in enumerate(c.groups) if _all_of(g, graph, colours)]
+        located = [c.subject for c in conds if isinstance(c, Located)]
+        spots: list[tuple[int, int | None]] = []
+        if _by_colour(located, graph):
+            spots += [(k, None) for k, c in enumerate(conds) if isinstance(c, Located)
+                      and _colour(c.subject, graph) == colours and _members(c.subject)]
+        spots += [(k, j) for k, c in enumerate(conds) if isinstance(c, Assignment) and _by_colour(c.groups, graph)
+                  for j, g in enumerate(c.groups) if _colour(g, graph) == colours]
         if len(spots) != 1:
             return None
         k, j = spots[0]

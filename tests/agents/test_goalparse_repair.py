@@ -1,0 +1,82 @@
+"""Repairs of a model's answer: the narrowing of the decoding grammar, and answers mended without the model."""
+
+from __future__ import annotations
+
+import pytest
+
+from robosr.agents.goalparse.faithful import left_out, unaccounted
+from robosr.agents.goalparse.repair import completed, pruned
+from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
+from robosr.world.goal_ground import ground_names
+from robosr.world.goal_text import parse_goal_text, render_goal
+
+
+@pytest.fixture(scope="module")
+def scene():  # type: ignore[no-untyped-def]
+    """Red, yellow and blue boxes, one mug and one cube of each colour, a three-drawer cabinet."""
+    return load_gsr_tasks(sample_configs_path())[6].graph
+
+
+def _goal(text: str, graph):  # type: ignore[no-untyped-def]
+    return ground_names(parse_goal_text(text), graph)
+
+
+_BY_COLOUR = "every drawer should end up with the cubes and mugs of just one colour"
+_DRAWERS = "{drawer_low, drawer_middle, drawer_high}"
+
+
+def test_an_object_a_plural_leaves_out_joins_the_group_of_its_colour(scene) -> None:  # type: ignore[no-untyped-def]
+    short = _goal(f"each of {{red_mug1, red_cube1}}, {{yellow_mug1, yellow_cube1}}, {{blue_mug1}} in distinct "
+                  f"{_DRAWERS} only", scene)
+    assert left_out(_BY_COLOUR, short, scene) == ["blue_cube1"] and unaccounted(_BY_COLOUR, short, scene)
+    fixed = completed(_BY_COLOUR, short, scene)
+    assert fixed is not None and not unaccounted(_BY_COLOUR, fixed, scene)
+    right = _goal(f"each of {{red_mug1, red_cube1}}, {{yellow_mug1, yellow_cube1}}, {{blue_mug1, blue_cube1}} in "
+                  f"distinct {_DRAWERS} only", scene)
+    assert render_goal(fixed) == render_goal(right)  # "only" now lets the blue cube into its drawer too
+    # so does a listed subject among located conditions that sort by colour
+    spread = "move the cubes and the mugs into the drawers, one colour per drawer"
+    fixed = completed(spread, _goal("{red_mug1, red_cube1} in drawer_low\n{yellow_mug1, yellow_cube1} in "
+                                    "drawer_middle\n{blue_mug1} in drawer_high", scene), scene)
+    assert fixed is not None and not unaccounted(spread, fixed, scene)
+    assert "{blue_mug1, blue_cube1} in short_cabinet/drawer_high" in render_goal(fixed)
+
+
+def test_completion_needs_exactly_one_place_for_what_is_left_out(scene) -> None:  # type: ignore[no-untyped-def]
+    assert completed(_BY_COLOUR, _goal(f"each of {{red_mug1, red_cube1}}, {{yellow_mug1, yellow_cube1}}, "
+                                       f"{{blue_mug1, blue_cube1}} in distinct {_DRAWERS}", scene), scene) is None
+    # no group of the blue cube's colour: nothing to add it to
+    assert completed("put the cubes in the red box", _goal("{red_cube1, yellow_cube1} in red_box", scene),
+                     scene) is None
+    # a goal that does not sort by colour: the blue mug's place is not the blue cube's
+    mixed = _goal("{red_cube1, yellow_cube1} in red_box\nblue_mug1 in yellow_box", scene)
+    assert left_out("put the cubes in the red box and the blue mug in the yellow box", mixed, scene) == ["blue_cube1"]
+    assert completed("put the cubes in the red box and the blue mug in the yellow box", mixed, scene) is None
+
+
+def test_pruning_leaves_out_each_line_in_turn() -> None:
+    assert pruned("a in b") == []
+    assert pruned("a in b\nc in d\ne in f") == ["c in d\ne in f", "a in b\ne in f", "a in b\nc in d"]
+
+
+def test_named_targets_are_those_named_by_colour_level_or_kind(scene) -> None:  # type: ignore[no-untyped-def]
+    from robosr.agents.goalparse.repair import named_targets
+    from robosr.prompts.goals import scene_roles
+
+    targets = scene_roles(scene)[1]
+    assert named_targets("the blue crate should get the red cube", scene, targets) == ["blue_box"]
+    assert named_targets("the red cube goes in the second drawer from the bottom", scene, targets) == [
+        "short_cabinet/drawer_middle"]
+    assert named_targets("put the red cube somewhere", scene, targets) == []  # names none: no narrowing
+    assert named_targets("put every cube except the blue ones in the red box", scene, targets) == ["red_box"]
+    drawers = [t for t in targets if "/drawer_" in t]  # by id, as levels are
+    assert set(named_targets("every drawer should get the cubes of one colour", scene, targets)) == set(drawers)
+    assert set(named_targets("put the red cube in the cabinet", scene, targets)) == set(drawers)
+    assert named_targets("put the red cube in the top drawer", scene, targets) == ["short_cabinet/drawer_high"]
+
+
+def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignore[no-untyped-def]
+    from robosr.agents.goalparse.repair import named_colours
+
+    assert named_colours("the yellow crate should get the red and the blue cubes", scene) == ["red", "blue"]
+    assert named_colours("put everything in the yellow box", scene) == []
