@@ -102,3 +102,19 @@ def test_when_nothing_passes_the_answer_leaving_fewest_words_unexplained_is_kept
     dec = _Decoder("yellow_cube1 in red_box", ["yellow_cube1 in blue_box", "blue_cube1 in red_box"])
     out = _parser(dec).parse(ins, graph)  # the second alternative leaves only the mug out
     assert out.text == "blue_cube1 in red_box" and "fewest unexplained" in out.detail
+
+
+def test_when_nothing_decoded_passes_an_answer_that_forgot_an_object_is_completed(graph) -> None:  # type: ignore[no-untyped-def]
+    ins = "every drawer should end up with the cubes and mugs of just one colour"
+    short = ("each of {red_mug1, red_cube1}, {yellow_mug1, yellow_cube1}, {blue_mug1} in distinct "
+             "{drawer_low, drawer_middle, drawer_high} only")
+    dec = _Decoder("every red cube/mug in red_box", [short])
+    out = _parser(dec).parse(ins, graph)
+    assert out.ok and "{blue_mug1, blue_cube1} in distinct" in out.text and "completed" in out.detail
+
+
+def test_when_nothing_decoded_passes_a_line_that_does_not_ground_is_dropped(graph) -> None:  # type: ignore[no-untyped-def]
+    ins = "put the blue cube into the red box"
+    dec = _Decoder("blue_cube1 in red_box\nred_box in red_box", ["red_box in red_box"])
+    out = _parser(dec).parse(ins, graph)
+    assert out.ok and out.text == "blue_cube1 in red_box" and "did not ground" in out.detail

@@ -25,15 +25,16 @@ def test_scene_grammar_accepts_the_answers_and_rejects_unknown_names() -> None:
     assert not accepts(g, "every cube into table")
     # goal.lark ends keywords at word boundaries; the decoder spells out the spaces, so no run-together words
     colour = scene_colours(s.graph)[0]
+    cube = next(n for n in s.graph.ids if "cube" in n or "mug" in n)
     assert accepts(g, f"every cube except {colour} on table") and not accepts(g, "every cube except mauve on table")
-    assert accepts(g, "every cube on table") and accepts(g, "any of (every cube on table) or ({} on table)")
+    assert accepts(g, "every cube on table") and accepts(g, f"any of (every cube on table) or ({{{cube}}} on table)")
+    assert not accepts(g, "{} on table") and not accepts(g, f"each of {{}}, {cube} in distinct {{table}}")  # nothing
     # a colour exclusion on a selector that has a colour excludes nothing: the decoder may not write one
     assert not accepts(g, f"every {colour} cube except {colour} on table")
     assert accepts(g, f"every {colour} cube except kind {scene_kinds(s.graph)[0]} on table")
     for glued in ("everycube on table", "every cube ontable", "every cubeon table", "any of(every cube on table)"):
         assert not accepts(g, glued), glued
     roles = decoding_grammar(scene_names(s.graph), scene_kinds(s.graph), scene_colours(s.graph), *scene_roles(s.graph))
-    cube = next(n for n in s.graph.ids if "cube" in n or "mug" in n)
     assert accepts(roles, f"{cube} on table")
     assert not accepts(roles, f"table in {cube}")  # a subject must move, a target must receive
     assert not accepts(roles, f"{cube} open")
