@@ -58,6 +58,8 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     ("put the three mugs into the red box", "every mug in red_box", "{red_mug1, blue_mug1} in red_box"),
     ("the yellow box should get the 2 mugs which are red or blue", "{red_mug1, blue_mug1} in yellow_box",
      "every mug in yellow_box"),
+    # "the red things": every red thing but the containers
+    ("put the red things in the blue box", "every red cube/mug in blue_box", "red_cube1 in blue_box"),
     # "the blue and yellow ones": every one of those colours, of the kind last named
     ("the cubes: the red box takes the blue and the yellow ones", "{blue_cube1, yellow_cube1} in red_box",
      "blue_cube1 in red_box"),

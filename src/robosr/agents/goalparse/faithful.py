@@ -242,20 +242,22 @@ def _colour_bound(words: list[str], graph: SceneGraph, moved: set[str]) -> list[
 _PARTIAL = frozenset({"of", "any", "other", "remaining", "rest", "either"}) | VAGUE_QUANTITIES | set(NUMBERS)
 # a restriction after the noun ("the cubes that are red", "the cups whose colour is blue", "the blocks?
 # ... the white ones"): the plural alone does not say which
+_THINGS = frozenset({"things", "items", "objects"})  # "the red things": every red thing that is no container
 _POSTMODIFIERS = frozenset({"that", "which", "whose", "who", "coloured", "colored", "having", "with", "?", ":"})
 
 
 def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
     """Each mention of a kind of movable thing that means all of it ("the blue blocks", "cubes and
     mugs", "every red mug", "all of the cups"), with the colours it carries.  Partitives ("two of the
-    cubes"), numbers, vague quantities, "other", excluded mentions and "things" (the benchmark's "the
-    red things" are its cubes and mugs, not every red object) are left out, and so is a bare kind after
-    a coloured one ("the red cubes and mugs": are the mugs red?)."""
+    cubes"), numbers, vague quantities, "other" and excluded mentions are left out, and so is a bare
+    kind after a coloured one ("the red cubes and mugs": are the mugs red?).  "Things" count only with
+    a colour, as kind ``item``: "the red things" are every red thing but containers (and, as for every
+    plural, but objects named by an asset phrase: the benchmark's red things are its cubes and mugs)."""
     for i, w in enumerate(words):
         kind, plural = KINDS.get(w, ("", False))
         if w == "ones":  # "the white ones": the kind last spoken of, when a colour says which
             kind = _antecedent(words, i)
-        if not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
+        if not kind or (kind == "item" and w not in _THINGS) or kind in CONTAINER_KINDS or _excepted(words, i):
             continue
         found: set[str] = set()
         partial, every, j = False, False, i - 1
@@ -280,8 +282,8 @@ def _plural_mentions(words: list[str]) -> Iterator[tuple[str, set[str]]]:
                 break
             j -= 1
         after = words[i + 1:i + 2]
-        if w == "ones" and not found:
-            continue  # "the ones on the table": which, the scene decides
+        if (w == "ones" or kind == "item") and not found:
+            continue  # "the ones on the table", "the things": which, the scene decides
         if not partial and (plural or every) and not (after and after[0] in _POSTMODIFIERS) \
                 and (w == "ones" or "ones" not in words[i + 1:]):
             yield kind, found
@@ -363,10 +365,11 @@ def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -
     phrased = {n for p, n in scene_phrases(graph).items() if len(p) > 1}  # "the red mugs" and the red coffee mug?
     out = {}
     for kind, cols in _plural_mentions(words):
-        left = sorted(n.id for n in graph.nodes if n.affordances.movable and _kind_of(n) == kind
+        left = sorted(n.id for n in graph.nodes if n.affordances.movable
+                      and (_kind_of(n) == kind or (kind == "item" and _kind_of(n) not in CONTAINER_KINDS))
                       and (not cols or set(n.colours) & cols) and n.id not in moved and n.id not in phrased)
         if left:
-            what = f"{'/'.join(sorted(cols))} {kind}s" if cols else f"{kind}s"
+            what = f"{'/'.join(sorted(cols))} {'thing' if kind == 'item' else kind}s" if cols else f"{kind}s"
             out[f"all the {what} are named, but {', '.join(left)} do not move"] = left
     return out
 
