@@ -33,6 +33,16 @@ def test_rules_refuses_when_a_content_word_is_unexplained() -> None:
     assert lenient.ok
 
 
+def test_rules_refuses_a_reading_the_answer_check_finds_wanting() -> None:
+    g = TASKS[6].graph  # a three-drawer cabinet
+    ins = "close the third drawer from the top, thanks"
+    lenient = build_parser("rules", check=False).parse(ins, g)
+    assert lenient.ok and set(lenient.text.splitlines()) == {"short_cabinet/drawer_high closed"}  # misread
+    out = build_parser("rules").parse(ins, g)
+    assert not out.ok and out.reason is RefusalReason.UNEXPLAINED_WORDS and "the low drawer" in out.detail
+    assert build_parser("rules").parse("close the top drawer", g).text == "short_cabinet/drawer_high closed"
+
+
 class _Fixed:
     def __init__(self, name: str, text: str | None) -> None:
         self.name, self.text = name, text

@@ -211,12 +211,40 @@ def _drawer_position(words: list[str], i: int) -> str:
     return ""
 
 
+# words that put things apart, each somewhere else: the goal needs a distinct assignment
+_DISTINCT = frozenset({"different", "separate", "separately", "separated", "apart", "apiece", "split", "distinct",
+                       "distribute"})
+_DISTINCT_PAIRS = frozenset({("no", "two"), ("never", "two")})
+
+
+def _has_distinct(goal: Goal) -> bool:
+    return any((isinstance(c, Assignment) and c.distinct) or (isinstance(c, AnyOf) and any(map(_has_distinct,
+               c.alternatives))) for c in goal.conditions)
+
+
+def _loose_drawers(words: list[str], goal: Goal) -> list[str]:
+    """Where the instruction picks drawers by level ("the centre drawer"), a choice of drawers in the
+    goal (``x in one of {drawer_low, ...}``) holds only those; unless it excludes ("any drawer but the
+    top one")."""
+    levels = {lv for i in range(len(words)) if (lv := _drawer_position(words, i))}
+    if not levels or any(w in _EXCEPT or w in ("but", "other") for w in words):
+        return []
+    out = []
+    for c in goal.conditions:
+        if isinstance(c, Located) and isinstance(c.target, tuple):
+            loose = [t for t in c.target if "drawer_" in t and t.rsplit("drawer_", 1)[-1] not in levels]
+            if loose:
+                out.append(f"the goal lets things go to {', '.join(loose)}, but the instruction names the "
+                           f"{'/'.join(sorted(levels))} drawer")
+    return out
+
+
 def _colour_bound(words: list[str], graph: SceneGraph, moved: set[str]) -> list[str]:
     """Where every mention of a kind of movable thing carries colours ("the red blocks", "the red and
     blue cups"), what moves of that kind must have one of them: ``every cube`` is not the red blocks."""
     mentions: dict[str, list[set[str]]] = {}
     for i, w in enumerate(words):
-        kind = KINDS.get(w, ("", False))[0]
+        kind = _antecedent(words, i) if w == "ones" else KINDS.get(w, ("", False))[0]
         if not kind or kind == "item" or kind in CONTAINER_KINDS or _excepted(words, i):
             continue
         found: set[str] = set()
@@ -225,6 +253,12 @@ def _colour_bound(words: list[str], graph: SceneGraph, moved: set[str]) -> list[
                           or words[j] in ("and", "or", ",")):
             found |= {COLOURS[words[j]]} if words[j] in COLOURS else set()
             j -= 1
+        if w == "ones":  # "looking at the blocks, ... the blue ones": the bare mention was the topic
+            if not found:
+                continue
+            seen = mentions.get(kind, [])
+            if seen and not seen[-1]:
+                seen.pop()
         mentions.setdefault(kind, []).append(found)
     out = []
     for kind, sets in mentions.items():
@@ -522,6 +556,10 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
         if c and c not in object_colours and (c in place_colours or c not in colours(set(targets))):
             missing.append(f"a {c} selection no object word asks for")
     pairs = set(pairwise(words))
+    missing += _loose_drawers(words, goal)
+    apart = any(w in _DISTINCT and (w != "apart" or words[i + 1:i + 2] != ["from"]) for i, w in enumerate(words))
+    if (apart or pairs & _DISTINCT_PAIRS) and not _has_distinct(goal):
+        missing.append("a placement apart ('different', 'separate', 'no two') the goal does not make")
     missing += _colour_bound(words, graph, sides["moved"])
     missing += _maximal(words, goal, graph, sides["moved"])
     missing += _counted(words, graph, sides["moved"])
