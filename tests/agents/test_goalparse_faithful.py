@@ -63,6 +63,16 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     # "the blue and yellow ones": every one of those colours, of the kind last named
     ("the cubes: the red box takes the blue and the yellow ones", "{blue_cube1, yellow_cube1} in red_box",
      "blue_cube1 in red_box"),
+    # a placement apart needs a distinct assignment
+    ("split the red cube and the blue cube up across the drawers",
+     "each of red_cube1, blue_cube1 in distinct {drawer_low, drawer_middle, drawer_high} only",
+     "{red_cube1, blue_cube1} in one of {drawer_low, drawer_middle, drawer_high}"),
+    # a drawer named by its level is not any drawer
+    ("into the top drawer in the cabinet, drop each red cube", "red_cube1 in drawer_high",
+     "red_cube1 in one of {drawer_low, drawer_middle, drawer_high}"),
+    # "looking at the blocks, ... the blue ones": only the blue ones
+    ("looking at the blocks, the yellow box should end up with the blue ones", "blue_cube1 in yellow_box",
+     "every cube in yellow_box"),
     # what an exclusion leaves out must not move
     ("put every cube but not the yellow ones into the blue box", "every cube except yellow in blue_box",
      "every cube in blue_box"),
@@ -113,6 +123,8 @@ def test_exclusions_may_be_answered_by_names_and_rhetorical_negation_is_no_exclu
     ("put the red cubes and mugs into the blue box", "{red_cube1, red_mug1} in blue_box"),  # are the mugs red?
     ("put the cubes into the box of their colour", "red_cube1 in red_box"),  # no box of theirs: they stay
     ("put all cubes except the red one into the blue box", "{blue_cube1, yellow_cube1} in blue_box"),
+    ("put the cubes apart from the red ones in the blue box", "every cube except red in blue_box"),  # no placement
+    ("put the red cube in any drawer but the top one", "red_cube1 in one of {drawer_low, drawer_middle}"),
     # a box named only by its colour and a noun the lexicon does not know
     ("put the red cube in the top drawer and the blue cube in the blue tub",
      "red_cube1 in drawer_high\nblue_cube1 in blue_box"),
