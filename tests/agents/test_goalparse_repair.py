@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from robosr.agents.goalparse.faithful import left_out, unaccounted
-from robosr.agents.goalparse.repair import completed, pruned
+from robosr.agents.goalparse.repair import completed, pruned, retargeted
 from robosr.tasks.gsr.configs import load_gsr_tasks, sample_configs_path
 from robosr.world.goal_ground import ground_names
 from robosr.world.goal_text import parse_goal_text, render_goal
@@ -80,3 +80,20 @@ def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignor
 
     assert named_colours("the yellow crate should get the red and the blue cubes", scene) == ["red", "blue"]
     assert named_colours("put everything in the yellow box", scene) == []
+
+
+def test_an_answer_sent_to_places_never_named_is_sent_to_the_named_ones(scene) -> None:  # type: ignore[no-untyped-def]
+    boxes = _goal("every red cube/mug in red_box\nevery yellow cube/mug in yellow_box\nevery blue cube/mug in blue_box",
+                  scene)
+    assert unaccounted(_BY_COLOUR, boxes, scene)  # one box per colour: no drawer in it
+    fixed = retargeted(_BY_COLOUR, boxes, scene)
+    assert fixed is not None and not unaccounted(_BY_COLOUR, fixed, scene)
+    assert render_goal(fixed) == ("each of {red_mug1, red_cube1}, {yellow_mug1, yellow_cube1}, {blue_mug1, blue_cube1} "
+                                  "in distinct {short_cabinet/drawer_low, short_cabinet/drawer_middle, "
+                                  "short_cabinet/drawer_high}")
+    # one place named: everything goes there
+    one = retargeted("put the red cube in the top drawer", _goal("red_cube1 in red_box", scene), scene)
+    assert one is not None and render_goal(one) == "red_cube1 in short_cabinet/drawer_high"
+    # a goal already using a named place, or naming none, is left alone
+    assert retargeted("put the red cube in the top drawer", _goal("red_cube1 in drawer_high", scene), scene) is None
+    assert retargeted("put the red cube away", _goal("red_cube1 in red_box", scene), scene) is None

@@ -137,15 +137,17 @@ class ModelGoalParser:
     def _mended(instruction: str, graph: SceneGraph, tried: list[tuple[int, GoalParse]], ungrounded: list[str],
                 passing: Callable[[str], GoalParse | None]) -> GoalParse | None:
         """The first answer mended without the model that passes the check: a grounded one given the
-        objects its plurals leave out (fewest complaints first), else one that did not ground less a
-        line (:mod:`robosr.agents.goalparse.repair`)."""
-        from robosr.agents.goalparse.repair import completed, pruned
+        objects its plurals leave out, or sent to the places the instruction names (fewest complaints
+        first), else one that did not ground less a line (:mod:`robosr.agents.goalparse.repair`)."""
+        from robosr.agents.goalparse.repair import completed, pruned, retargeted
         from robosr.world.goal_text import render_goal
 
-        for _n, cand in sorted(tried, key=lambda t: t[0]):
-            goal = completed(instruction, cand.goal, graph) if cand.goal is not None else None
-            if goal is not None and (fixed := passing(render_goal(goal))) is not None:
-                return dataclasses.replace(fixed, detail=f"{cand.text!r} completed with what its plurals left out")
+        for mend, how in ((completed, "completed with what its plurals left out"),
+                          (retargeted, "sent to the places the instruction names")):
+            for _n, cand in sorted(tried, key=lambda t: t[0]):
+                goal = mend(instruction, cand.goal, graph) if cand.goal is not None else None
+                if goal is not None and (fixed := passing(render_goal(goal))) is not None:
+                    return dataclasses.replace(fixed, detail=f"{cand.text!r} {how}")
         for text in dict.fromkeys(ungrounded):
             for shorter in pruned(text):
                 if (fixed := passing(shorter)) is not None:

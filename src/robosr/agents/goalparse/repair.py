@@ -23,9 +23,15 @@ from robosr.agents.goalparse.faithful import (
     left_out,
 )
 from robosr.agents.interpreter.lexicon import COLOURS, KINDS
+from robosr.prompts.goals import scene_roles
 from robosr.schema.graph import SceneGraph
 from robosr.world.goal_text import only_conditions
 from robosr.world.goals import Assignment, Condition, Goal, Located, Selector, Subject
+
+
+def scene_targets(graph: SceneGraph) -> list[str]:
+    """The places things can be put in the scene (the decoding grammar's targets)."""
+    return list(scene_roles(graph)[1])
 
 
 def _members(s: Subject) -> tuple[str, ...] | None:
@@ -90,6 +96,34 @@ def completed(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
             if only and conds[k + 1:k + 1 + len(only)] == only:  # "only": the new member may be there too
                 conds[k + 1:k + 1 + len(only)] = only_conditions(new)
     return Goal(tuple(conds), goal.description)
+
+
+def retargeted(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
+    """``goal`` with its places swapped for those the instruction names, when it sends things only to
+    places the instruction never names: "every drawer should get the cubes of one colour" answered with
+    one box per colour.  What goes together stays together: one place named, everything goes there; k
+    places used and at least k named, each group goes to a different one of them (a distinct
+    assignment).  ``None`` when the goal has other kinds of conditions or uses a named place already."""
+    conds = goal.conditions
+    if not conds or not all(isinstance(c, Located) and isinstance(c.target, str) for c in conds):
+        return None
+    places = list(dict.fromkeys(c.target for c in conds if isinstance(c, Located) and isinstance(c.target, str)))
+    named = named_targets(instruction, graph, scene_targets(graph))
+    relations = {c.relation for c in conds if isinstance(c, Located)}
+    if not named or set(places) & set(named) or len(relations) != 1:
+        return None
+    rel = relations.pop()
+    if len(named) == 1:
+        return Goal(tuple(Located(c.subject, rel, named[0]) for c in conds if isinstance(c, Located)),
+                    goal.description)
+    if not 2 <= len(places) <= len(named):
+        return None
+    groups = []
+    for place in places:
+        members = [x for c in conds if isinstance(c, Located) and c.target == place
+                   for x in ((c.subject,) if isinstance(c.subject, str) else c.subject.resolve(graph))]
+        groups.append(Selector(names=tuple(dict.fromkeys(members))))
+    return Goal((Assignment(tuple(groups), rel, tuple(named), True),), goal.description)
 
 
 def pruned(text: str) -> list[str]:
