@@ -67,6 +67,9 @@ def _check(instruction: str, goal: str, graph) -> tuple[str, ...]:  # type: igno
     ("split the red cube and the blue cube up across the drawers",
      "each of red_cube1, blue_cube1 in distinct {drawer_low, drawer_middle, drawer_high} only",
      "{red_cube1, blue_cube1} in one of {drawer_low, drawer_middle, drawer_high}"),
+    ("give the red cube and the blue cube a drawer each",
+     "each of red_cube1, blue_cube1 in distinct {drawer_low, drawer_middle, drawer_high}",
+     "{red_cube1, blue_cube1} in drawer_middle"),
     # a drawer named by its level is not any drawer
     ("into the top drawer in the cabinet, drop each red cube", "red_cube1 in drawer_high",
      "red_cube1 in one of {drawer_low, drawer_middle, drawer_high}"),

@@ -42,6 +42,18 @@ def test_an_object_a_plural_leaves_out_joins_the_group_of_its_colour(scene) -> N
     assert "{blue_mug1, blue_cube1} in short_cabinet/drawer_high" in render_goal(fixed)
 
 
+def test_one_listed_subject_of_the_colour_and_kind_takes_what_its_plural_left_out() -> None:
+    from robosr.tasks.generate import generate_tasks
+
+    # five red mugs and a yellow box: "the red cups" answered by one of them
+    g = next(t for t in generate_tasks(2, 0) if t.number == 16).graph
+    mugs = sorted(n for n in g.ids if n.startswith("red_mug"))
+    ins = "the red cups belong in the yellow box"
+    fixed = completed(ins, _goal(f"{mugs[0]} in yellow_box", g), g)
+    assert len(mugs) == 5 and fixed is not None and not unaccounted(ins, fixed, g)
+    assert set(mugs) <= set(fixed.conditions[0].subject.names)  # type: ignore[union-attr]
+
+
 def test_completion_needs_exactly_one_place_for_what_is_left_out(scene) -> None:  # type: ignore[no-untyped-def]
     assert completed(_BY_COLOUR, _goal(f"each of {{red_mug1, red_cube1}}, {{yellow_mug1, yellow_cube1}}, "
                                        f"{{blue_mug1, blue_cube1}} in distinct {_DRAWERS}", scene), scene) is None
@@ -73,6 +85,7 @@ def test_named_targets_are_those_named_by_colour_level_or_kind(scene) -> None:  
     assert set(named_targets("every drawer should get the cubes of one colour", scene, targets)) == set(drawers)
     assert set(named_targets("put the red cube in the cabinet", scene, targets)) == set(drawers)
     assert named_targets("put the red cube in the top drawer", scene, targets) == ["short_cabinet/drawer_high"]
+    assert named_targets("the red lidded box is where the blue cube goes", scene, targets) == ["red_box"]
 
 
 def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignore[no-untyped-def]
@@ -80,6 +93,7 @@ def test_named_colours_are_those_given_to_objects(scene) -> None:  # type: ignor
 
     assert named_colours("the yellow crate should get the red and the blue cubes", scene) == ["red", "blue"]
     assert named_colours("put everything in the yellow box", scene) == []
+    assert named_colours("the red lidded box is where the yellow cups belong", scene) == ["yellow"]
 
 
 def test_an_answer_sent_to_places_never_named_is_sent_to_the_named_ones(scene) -> None:  # type: ignore[no-untyped-def]

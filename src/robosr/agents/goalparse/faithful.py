@@ -43,6 +43,7 @@ from robosr.agents.interpreter.lexicon import (
     DETERMINERS,
     DRAWER_POSITIONS,
     KINDS,
+    LID_WORDS,
     MODIFIERS,
     NUMBERS,
     VAGUE_QUANTITIES,
@@ -147,9 +148,9 @@ def _content_words(instruction: str, graph: SceneGraph) -> list[str]:
 
 
 def _kind_after(words: list[str], i: int) -> str:
-    """The kind word right after position ``i`` (modifiers skipped), or ``""``."""
+    """The kind word right after position ``i`` (modifiers and "lidded" skipped), or ``""``."""
     for w in words[i + 1:i + 4]:
-        if w in MODIFIERS:
+        if w in MODIFIERS or w in LID_WORDS:
             continue
         return KINDS.get(w, ("", False))[0]
     return ""
@@ -211,10 +212,22 @@ def _drawer_position(words: list[str], i: int) -> str:
     return ""
 
 
-# words that put things apart, each somewhere else: the goal needs a distinct assignment
+# words that put things apart, each somewhere else: the goal needs a distinct assignment (:func:`_apart`)
 _DISTINCT = frozenset({"different", "separate", "separately", "separated", "apart", "apiece", "split", "distinct",
                        "distribute"})
-_DISTINCT_PAIRS = frozenset({("no", "two"), ("never", "two")})
+
+
+def _apart(words: list[str]) -> bool:
+    """Whether the instruction puts things apart: "in different drawers", "split ... across", "no two
+    together", "a drawer each", "each in its own box" (not "apart from", an exclusion)."""
+    for i, w in enumerate(words):
+        nxt, prev = words[i + 1:i + 2], words[i - 1:i] if i else []
+        if (w in _DISTINCT and (w != "apart" or nxt != ["from"])) or (prev + [w]) in (["no", "two"], ["never", "two"]):
+            return True
+        place = KINDS.get(w, ("", False))[0] in _TARGET_KINDS
+        if place and ((prev in (["a"], ["one"]) and nxt == ["each"]) or prev == ["own"]):
+            return True
+    return False
 
 
 def _has_distinct(goal: Goal) -> bool:
@@ -557,8 +570,7 @@ def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, .
             missing.append(f"a {c} selection no object word asks for")
     pairs = set(pairwise(words))
     missing += _loose_drawers(words, goal)
-    apart = any(w in _DISTINCT and (w != "apart" or words[i + 1:i + 2] != ["from"]) for i, w in enumerate(words))
-    if (apart or pairs & _DISTINCT_PAIRS) and not _has_distinct(goal):
+    if _apart(words) and not _has_distinct(goal):
         missing.append("a placement apart ('different', 'separate', 'no two') the goal does not make")
     missing += _colour_bound(words, graph, sides["moved"])
     missing += _maximal(words, goal, graph, sides["moved"])

@@ -22,7 +22,7 @@ from robosr.agents.goalparse.faithful import (
     _kind_of,
     left_out,
 )
-from robosr.agents.interpreter.lexicon import COLOURS, KINDS
+from robosr.agents.interpreter.lexicon import COLOURS, KINDS, LID_WORDS, MODIFIERS
 from robosr.prompts.goals import scene_roles
 from robosr.schema.graph import SceneGraph
 from robosr.world.goal_text import only_conditions
@@ -63,9 +63,10 @@ def _with(s: Subject, name: str) -> Selector:
 
 def completed(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
     """``goal`` with each object it leaves out of a plural (:func:`~robosr.agents.goalparse.faithful.left_out`)
-    added where the other objects of its one colour go, where the goal sorts by colour: the group of
+    added where the other objects of its one colour go: where the goal sorts by colour, the group of
     that colour in an assignment whose groups each have a colour of their own, or the listed subject of
-    that colour among located conditions that do.  ``None`` when nothing is left out or some left-out
+    that colour among located conditions that do; otherwise the one listed subject of its colour and
+    kind ("the yellow cups" answered by one yellow mug).  ``None`` when nothing is left out or some left-out
     object has no such place (none, or more than one)."""
     missing = left_out(instruction, goal, graph)
     if not missing:
@@ -77,9 +78,14 @@ def completed(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
             return None
         located = [c.subject for c in conds if isinstance(c, Located)]
         spots: list[tuple[int, int | None]] = []
+        kind = _kind_of(graph.node(name))
         if _by_colour(located, graph):
             spots += [(k, None) for k, c in enumerate(conds) if isinstance(c, Located)
                       and _colour(c.subject, graph) == colours and _members(c.subject)]
+        else:  # or the one listed subject of its colour and kind ("the yellow cups" answered by one of them)
+            spots += [(k, None) for k, c in enumerate(conds) if isinstance(c, Located)
+                      and _colour(c.subject, graph) == colours
+                      and {_kind_of(graph.node(x)) for x in _members(c.subject) or ("",) if x in graph} == {kind}]
         spots += [(k, j) for k, c in enumerate(conds) if isinstance(c, Assignment) and _by_colour(c.groups, graph)
                   for j, g in enumerate(c.groups) if _colour(g, graph) == colours]
         if len(spots) != 1:
@@ -150,12 +156,20 @@ def named_targets(instruction: str, graph: SceneGraph, targets: Sequence[str]) -
         if level:
             named |= {n for n in graph.ids if n.endswith(f"drawer_{level}")}
         elif (kind := KINDS.get(w, ("", False))[0]) in _TARGET_KINDS and not colour and not _excepted(words, i) \
-                and (i == 0 or not (words[i - 1] in COLOURS or _drawer_position(words, i - 1))):
+                and not _picked(words, i):
             # a place kind with no colour or level of its own ("every drawer", "the cabinet"): all of them
             kinds = {"drawer"} if kind == "cabinet" else {kind}
             named |= {n.id for n in graph.nodes if _kind_of(n) in kinds}
     kept = [t for t in targets if t in named]
     return kept if 0 < len(kept) < len(targets) else []
+
+
+def _picked(words: list[str], i: int) -> bool:
+    """Whether the place word ``words[i]`` has a colour or level of its own ("the red lidded box")."""
+    j = i - 1
+    while j >= 0 and (words[j] in MODIFIERS or words[j] in LID_WORDS):
+        j -= 1
+    return j >= 0 and (words[j] in COLOURS or bool(_drawer_position(words, j)))
 
 
 def named_colours(instruction: str, graph: SceneGraph) -> list[str]:
