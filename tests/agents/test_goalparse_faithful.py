@@ -170,7 +170,7 @@ def test_benchmark_goals_pass_on_their_own_instructions() -> None:
 
 
 def test_typo_mending_leaves_real_words_alone() -> None:
-    from robosr.agents.goalparse.faithful import _spelled
+    from robosr.agents.goalparse.reading import _spelled
 
     assert [_spelled(w) for w in ("whtie", "yelolw", "excpet", "cbues")] == ["white", "yellow", "except", "cubes"]
     assert [_spelled(w) for w in ("place", "that", "then", "apiece", "red")] == ["place", "that", "then", "apiece",

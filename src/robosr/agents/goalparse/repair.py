@@ -13,14 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from robosr.agents.goalparse.faithful import (
+from robosr.agents.goalparse.faithful import left_out
+from robosr.agents.goalparse.reading import (
     _TARGET_KINDS,
     _content_words,
     _drawer_position,
     _excepted,
     _kind_after,
     _kind_of,
-    left_out,
 )
 from robosr.agents.interpreter.lexicon import COLOURS, KINDS, LID_WORDS, MODIFIERS
 from robosr.prompts.goals import scene_roles
