@@ -46,11 +46,12 @@ from robosr.agents.goalparse.reading import (
     _drawer_position,
     _excepted,
     _excluded_from,
+    _goal_sides,
     _kind_after,
     _kind_of,
+    _levels,
     _one_swap,
     _selectors,
-    _sides,
     _spelled,
     _toggle_request,
 )
@@ -66,7 +67,6 @@ from robosr.agents.interpreter.lexicon import (
     scene_phrases,
     tokenize,
 )
-from robosr.errors import GoalError
 from robosr.schema.graph import SceneGraph
 from robosr.world.goals import AnyOf, Assignment, Goal, Located
 
@@ -79,7 +79,7 @@ def _apart(words: list[str]) -> bool:
     """Whether the instruction puts things apart: "in different drawers", "split ... across", "no two
     together", "a drawer each", "each in its own box" (not "apart from", an exclusion)."""
     for i, w in enumerate(words):
-        nxt, prev = words[i + 1:i + 2], words[i - 1:i] if i else []
+        nxt, prev = words[i + 1:i + 2], words[max(0, i - 1):i]
         if (w in _DISTINCT and (w != "apart" or nxt != ["from"])) or (prev + [w]) in (["no", "two"], ["never", "two"]):
             return True
         place = KINDS.get(w, ("", False))[0] in _TARGET_KINDS
@@ -97,7 +97,7 @@ def _loose_drawers(words: list[str], goal: Goal) -> list[str]:
     """Where the instruction picks drawers by level ("the centre drawer"), a choice of drawers in the
     goal (``x in one of {drawer_low, ...}``) holds only those; unless it excludes ("any drawer but the
     top one")."""
-    levels = {lv for i in range(len(words)) if (lv := _drawer_position(words, i))}
+    levels = _levels(words)
     if not levels or any(w in _EXCEPT or w in ("but", "other") for w in words):
         return []
     out = []
@@ -279,10 +279,8 @@ def _maximal(words: list[str], goal: Goal, graph: SceneGraph, moved: set[str]) -
 def left_out(instruction: str, goal: Goal, graph: SceneGraph) -> list[str]:
     """The objects a plural of the instruction asks for ("the cubes") that ``goal`` does not move: what
     :func:`robosr.agents.goalparse.repair.completed` adds to an answer that forgot one."""
-    sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
-    try:
-        _sides(goal, graph, sides)
-    except GoalError:
+    sides = _goal_sides(goal, graph)
+    if sides is None:
         return []
     found = _maximal(_content_words(instruction, graph), goal, graph, sides["moved"])
     return list(dict.fromkeys(n for left in found.values() for n in left))
@@ -298,7 +296,7 @@ def _unspoken_places(words: list[str], graph: SceneGraph, targets: set[str]) -> 
         return []
     spoken = {KINDS[w][0] for w in words if w in KINDS}
     spoken |= {"drawer"} if "cabinet" in spoken else set()
-    levels = {lv for i in range(len(words)) if (lv := _drawer_position(words, i))}
+    levels = _levels(words)
     named, said = set(words), {COLOURS[w] for w in words if w in COLOURS}
     out = []
     for t in sorted(targets):
@@ -353,10 +351,8 @@ def _unasked(words: list[str], graph: SceneGraph, named: set[str], sides: dict[s
 
 def unaccounted(instruction: str, goal: Goal, graph: SceneGraph) -> tuple[str, ...]:
     """What ``goal`` leaves unexplained in ``instruction`` (empty: it accounts for every checked word)."""
-    sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
-    try:
-        _sides(goal, graph, sides)
-    except GoalError:  # a selector naming what the scene lacks: grounding reports that, not this check
+    sides = _goal_sides(goal, graph)
+    if sides is None:  # a selector naming what the scene lacks: grounding reports that, not this check
         return ()
 
     def colours(names: set[str]) -> set[str]:

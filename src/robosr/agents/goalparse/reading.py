@@ -19,6 +19,7 @@ from robosr.agents.interpreter.lexicon import (
     scene_phrases,
     tokenize,
 )
+from robosr.errors import GoalError
 from robosr.schema.graph import Node, SceneGraph
 from robosr.world.goals import AnyOf, Assignment, Goal, HasState, Located, NotLocated, Selector, Subject
 
@@ -77,6 +78,17 @@ def _sides(goal: Goal, graph: SceneGraph, out: dict[str, set[str]]) -> None:
                 _sides(a, graph, out)
 
 
+def _goal_sides(goal: Goal, graph: SceneGraph) -> dict[str, set[str]] | None:
+    """:func:`_sides` of ``goal``; ``None`` when a selector names what the scene lacks (grounding
+    reports that, not the check)."""
+    sides: dict[str, set[str]] = {k: set() for k in ("moved", "subject", "target", "source", "state")}
+    try:
+        _sides(goal, graph, sides)
+    except GoalError:
+        return None
+    return sides
+
+
 def _one_swap(a: str, b: str) -> bool:
     """``a`` is ``b`` with two neighbouring letters swapped ("whtie", "clsoe"); substitutions are not
     mended, as they turn real words into checked ones ("place" is not "plate")."""
@@ -113,6 +125,11 @@ def _content_words(instruction: str, graph: SceneGraph) -> list[str]:
             if tuple(words[i:i + len(p)]) == p:
                 keep[i:i + len(p)] = [False] * len(p)
     return [w for w, k in zip(words, keep) if k]
+
+
+def _levels(words: list[str]) -> set[str]:
+    """The drawer levels the instruction picks ("the top drawer", "the third drawer from the bottom")."""
+    return {lv for i in range(len(words)) if (lv := _drawer_position(words, i))}
 
 
 def _kind_after(words: list[str], i: int) -> str:

@@ -29,11 +29,6 @@ from robosr.world.goal_text import only_conditions
 from robosr.world.goals import Assignment, Condition, Goal, Located, Selector, Subject
 
 
-def scene_targets(graph: SceneGraph) -> list[str]:
-    """The places things can be put in the scene (the decoding grammar's targets)."""
-    return list(scene_roles(graph)[1])
-
-
 def _members(s: Subject) -> tuple[str, ...] | None:
     """The names a subject lists (``milk``, ``{a, b}``); ``None`` for a selection by properties."""
     if isinstance(s, str):
@@ -114,7 +109,7 @@ def retargeted(instruction: str, goal: Goal, graph: SceneGraph) -> Goal | None:
     if not conds or not all(isinstance(c, Located) and isinstance(c.target, str) for c in conds):
         return None
     places = list(dict.fromkeys(c.target for c in conds if isinstance(c, Located) and isinstance(c.target, str)))
-    named = named_targets(instruction, graph, scene_targets(graph))
+    named = named_targets(instruction, graph, scene_roles(graph)[1])
     relations = {c.relation for c in conds if isinstance(c, Located)}
     if not named or set(places) & set(named) or len(relations) != 1:
         return None
